@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import sys
+import threading
 import tomllib
 from pathlib import Path
 
@@ -179,6 +181,10 @@ def _setup_logging(verbose: int) -> None:
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
 
 
+def _terminate_as_interrupt(signum, frame):  # pragma: no cover - exercised in a subprocess test
+    raise KeyboardInterrupt
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -186,6 +192,10 @@ def main(argv=None) -> int:
         parser.print_help()
         return 0
     _setup_logging(getattr(args, "verbose", 0))
+    # SIGTERM (what batch schedulers and `timeout` send before they kill) ends a run as Ctrl-C does:
+    # the results so far are written, status "interrupted", exit 130
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate_as_interrupt)
     try:
         if args.verb == "default-case":
             from .config import default_case

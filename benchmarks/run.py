@@ -54,23 +54,30 @@ FIGURE = ROOT / "docs" / "figures" / "performance_scaling.png"
 
 FULL_SIZES = [1, 2, 4, 8, 16, 32, 64, 128, 256, 512]
 QUICK_SIZES = [1, 4, 16, 64]
+F32_SIZES = (16, 128)
 FIT_CASE = {"sections": 128, "section_model": "fit", "elements_per_skin": 12}
 
 # Floating-point operations counted by hand from ancf_taichi/element/thin_plate.py (docs/performance.md,
 # "Operation count"): + - * / sqrt each count 1, integer index arithmetic and loads count 0.
-FLOPS_POINT = 847          # _point: 552 in the loop over the 12 nodal vectors, 295 after it
-FLOPS_NODAL = 38           # _nodal, per nodal vector
-FLOPS_FORCE_GP = FLOPS_POINT + 12 * FLOPS_NODAL + 36 + 1      # 1340: + 36 adds into the element vector, + W
-FLOPS_ENERGY_GP = 552 + 203 + 1                               # 756: only what W needs, + 1 add
-FLOPS_TANGENT_COLUMN_GP = FLOPS_POINT + 12 * FLOPS_NODAL + 72  # 1375: acc += sign * f
+FLOPS_GATHER = 108         # _gather: 36 x (scale, subtract, scale), once per element
+FLOPS_INTERP = 380         # _interpolate: 12 x 30 multiply-adds with the tables, + 20 for the 1/a, 1/b factors
+FLOPS_POINT = 307          # _point: strains, curvatures, stress resultants, force coefficients
+FLOPS_SCATTER = 360        # _scatter_point: 12 x (27 for the 5-term sum, + 3 into the element vector)
+FLOPS_FORCE_GP = FLOPS_INTERP + FLOPS_POINT + FLOPS_SCATTER + 1   # 1048: + W
+FLOPS_ENERGY_GP = FLOPS_GATHER + FLOPS_INTERP + 203 + 1          # 692: the energy kernel gathers per point
+FLOPS_TANGENT_COLUMN_GP = 18 + FLOPS_POINT + FLOPS_SCATTER        # 685: perturb 5 interpolants, point, scatter
 
 
 def flops_per_element(gauss: int = 4) -> dict:
     ng = gauss * gauss
     return {
-        "force": ng * FLOPS_FORCE_GP + 36 + 1,  # + the 36 atomic adds into the global force, + energy
+        # gather, the Gauss points, the s_k row factors (36), the 36 adds of the node-wise assembly
+        "force": FLOPS_GATHER + ng * FLOPS_FORCE_GP + 36 + 36,
         "energy": ng * FLOPS_ENERGY_GP,
-        "tangent": 37 * ng * FLOPS_TANGENT_COLUMN_GP + 36 * ng * 2 + 36 * 36 * 2,
+        # interpolants once per point; 37 columns of 16 points, + the sign-weighted sum into the column (36)
+        # and the row factors (36); the difference quotients (2 per entry)
+        "tangent": ng * (FLOPS_GATHER + FLOPS_INTERP) + 37 * (ng * FLOPS_TANGENT_COLUMN_GP + 72)
+        + 36 * 36 * 2,
     }
 
 
@@ -215,28 +222,59 @@ def factor_breakdown(A) -> dict:
             "cholesky_gflops": n * u * (u + 3) / max(t4 - t3, 1e-9) / 1e9}
 
 
-def legacy_force_kernels():
-    """The force kernel as it was before docs/performance.md's change: parallel over (element, Gauss
-    point) with 36 atomic adds per point. Kept here to measure the two layouts side by side."""
-    import taichi as ti
+def kernel_variants(ti, mesh, case, model, q_full, g_ref, target, repeats) -> dict:
+    """The kernel experiments of docs/performance.md, side by side with the default kernel in one process.
 
-    from ancf_taichi.element.thin_plate import N_VEC, ThinPlateKernels
+    * assembly: the default race-free gather against atomic adds (time; and whether two evaluations at the
+      same q give the same bits);
+    * Gauss rule: 5 x 5 against 4 x 4 (time; the strain energy at the deformed state and the linear
+      static tip deflection under gravity, the 5 x 5 value taken as the reference);
+    """
+    import numpy as np
 
-    @ti.data_oriented
-    class LegacyLayout(ThinPlateKernels):
-        @ti.kernel
-        def _force_kernel_gp(self):
-            for i in self.force:
-                self.force[i] = 0.0
-            for e, g in ti.ndrange(self.n_elem, self.n_gp):
-                Px, Py, Mxx, Myy, Mxy, W = self._point(e, g, -1, 0.0)
-                for k in range(N_VEC):
-                    f = self._nodal(e, g, k, Px, Py, Mxx, Myy, Mxy)
-                    d = 9 * self.conn[e, k // 3] + 3 * (k % 3)
-                    for c in ti.static(range(3)):
-                        ti.atomic_add(self.force[d + c], f[c])
+    from ancf_taichi.element.thin_plate import ThinPlateKernels
 
-    return LegacyLayout
+    def kernel_only(fn, *args):
+        def call():
+            fn(*args)
+            ti.sync()
+        return call
+
+    qv = np.ascontiguousarray(q_full, dtype=np.float64)
+    fv = np.zeros_like(qv)
+    wv = np.empty(mesh.n_elements)
+
+    k = model.kernels
+    out = {}
+    ka = ThinPlateKernels(mesh, case.material, case.solver.gauss, assembly="atomic")
+    ga = ka.gradient(q_full)
+    out["atomic_rel_diff"] = float(np.abs(ga - g_ref).max() / np.abs(g_ref).max())
+    runs_a = [ka.gradient(q_full) for _ in range(5)]
+    runs_g = [k.gradient(q_full) for _ in range(5)]
+    out["atomic_bits_differ"] = int(sum(np.count_nonzero(r != runs_a[0]) for r in runs_a[1:]))
+    out["gather_bits_differ"] = int(sum(np.count_nonzero(r != runs_g[0]) for r in runs_g[1:]))
+    out["force_kernel_atomic"] = timeit(kernel_only(ka._force_kernel, qv, fv, wv), target, repeats)
+    out["force_kernel_gather"] = timeit(kernel_only(k._force_kernel_gather, qv, fv, wv), target, repeats)
+    del ka
+
+    k5 = ThinPlateKernels(mesh, case.material, 5)
+    out["force_kernel_gauss5"] = timeit(kernel_only(k5._force_kernel_gather, qv, fv, wv), target, repeats)
+    U4 = k.strain_energy(q_full)
+    U5 = k5.strain_energy(q_full)
+    out["energy_gauss4"], out["energy_gauss5"] = float(U4), float(U5)
+    if model.n <= 8000:  # linear static tip deflection with each rule (one FD tangent and a solve each)
+        from ancf_taichi.solvers.linalg import SPDFactor
+
+        Q = model.external_force(model.q0)
+        tips = {}
+        for name, kk in (("gauss4", k), ("gauss5", k5)):
+            Ke = kk.element_tangents(model.q0_full)
+            K = model._assembler.assemble(Ke)
+            dq = SPDFactor(K).solve(Q)
+            tips[name] = float(model.displacement("tip_mid", model.q0 + dq)[2])
+        out["tip_uz_linear"] = tips
+    del k5
+    return out
 
 
 class NoEnergyReuse:
@@ -371,9 +409,11 @@ def measure_size(spec: dict, opts: dict) -> dict:
 
     res["force_call"] = timeit(lambda: k.gradient(q_full), target, repeats)
     res["set_q"] = timeit(lambda: k.set_q(q_full), target, repeats)  # the pieces of a call's overhead
-    res["force_to_numpy"] = timeit(lambda: k.force.to_numpy(), target, repeats)
     k.set_q(q_full)
-    res["force_kernel"] = timeit(kernel_only(k._force_kernel), target, repeats)
+    force_kernel = k._force_kernel_gather if k.assembly == "gather" else k._force_kernel
+    qv = np.ascontiguousarray(q_full, dtype=np.float64)  # the kernel reads q and writes the force in place
+    res["force_kernel"] = timeit(kernel_only(force_kernel, qv, np.zeros_like(qv), np.empty(ne)), target,
+                                 repeats)
     def energy_call():
         k._energy_q = None  # not the energy the last force evaluation summed: run the energy kernel
         return k.strain_energy(q_full)
@@ -403,19 +443,8 @@ def measure_size(spec: dict, opts: dict) -> dict:
     tracemalloc.stop()
     del nf
 
-    if opts.get("legacy"):
-        Legacy = legacy_force_kernels()
-        kl = Legacy(mesh, case.material, case.solver.gauss)
-        kl.set_q(q_full)
-        kl._force_kernel_gp()
-        ti.sync()
-        f_old = kl.force.to_numpy()
-        res["legacy_rel_error"] = float(np.abs(f_old - g_ti).max() / np.abs(g_ti).max())
-        res["force_kernel_gp_layout"] = timeit(kernel_only(kl._force_kernel_gp), target, repeats)
-        # the new layout again, right after, so that the two share the machine's state
-        k.set_q(q_full)
-        res["force_kernel_again"] = timeit(kernel_only(k._force_kernel), target, repeats)
-        del kl
+    if opts.get("variants"):
+        res["variants"] = kernel_variants(ti, mesh, case, model, q_full, g_ti, target, repeats)
 
     # mass and Newton matrices ---------------------------------------------------------------------
     blas = ScipyBlasThreads()
@@ -455,7 +484,7 @@ def measure_size(spec: dict, opts: dict) -> dict:
         blas.set(1)
         res["hht_1thread"] = hht_steps(model, h, 3, opts["hht_refreshed"], budget=3.0)
         blas.set(blas.default)
-    if opts.get("legacy"):
+    if opts.get("variants"):
         with NoEnergyReuse(k):
             res["hht_no_energy_reuse"] = hht_steps(model, h, opts["hht_reused"], 0)
             res["explicit_no_energy_reuse"] = explicit_steps(model, opts["h_explicit"], opts["explicit_steps"])
@@ -513,10 +542,55 @@ def compile_probe(spec: dict, opts: dict) -> dict:
     return res
 
 
+def precision_probe(spec: dict, opts: dict) -> dict:
+    """The force kernel with Taichi's default float f32 (a fresh process): its time next to the f64 kernel
+    of the size's own job, its error against the f64 NumPy force at the same q, and the linear static tip
+    deflection under gravity (f32 finite-difference tangent) against the f64 one."""
+    import numpy as np
+
+    from ancf_taichi.runtime import init_taichi
+
+    ti = init_taichi("cpu", "f32", cpu_max_num_threads=opts["threads"])
+    from ancf_taichi.geometry import build_mesh
+    from ancf_taichi.model import Model
+    from ancf_taichi.solvers.linalg import SPDFactor
+    from numpy_force import NumpyForce
+
+    case = blade_case(spec)
+    mesh = build_mesh(case.geometry)
+    model = Model(mesh, case.material, case.loads, gauss=case.solver.gauss)
+    k = model.kernels
+    _, q_full = deformed_state(model)
+    g32 = k.gradient(q_full)
+    g64 = NumpyForce(mesh, case.material, case.solver.gauss).gradient(q_full)
+    res = {"spec": spec, "precision": "f32", "n_elements": mesh.n_elements,
+           "force_rel_error": float(np.abs(g32 - g64).max() / np.abs(g64).max())}
+
+    q32 = np.ascontiguousarray(q_full, dtype=np.float32)
+    f32 = np.empty_like(q32)
+    w32 = np.empty(mesh.n_elements, dtype=np.float32)
+
+    def kern():
+        k._force_kernel_gather(q32, f32, w32)
+        ti.sync()
+
+    res["force_kernel"] = timeit(kern, opts["target"], opts["repeats"])
+    Q = model.external_force(model.q0)
+    K = model._assembler.assemble(k.element_tangents(model.q0_full))
+    try:
+        dq = SPDFactor(K).solve(Q)
+        res["tip_uz_linear"] = float(model.displacement("tip_mid", model.q0 + dq)[2])
+    except Exception as exc:  # an indefinite f32 tangent is a result too
+        res["tip_uz_linear_error"] = f"{type(exc).__name__}: {exc}"
+    return res
+
+
 def worker_main(args) -> int:
     job = json.loads(Path(args.worker).read_text())
     if job["kind"] == "size":
         res = measure_size(job["spec"], job["opts"])
+    elif job["kind"] == "precision":
+        res = precision_probe(job["spec"], job["opts"])
     else:
         res = compile_probe(job["spec"], job["opts"])
     Path(job["result"]).write_text(json.dumps(res))
@@ -709,7 +783,7 @@ def derived(r: dict, matmul_gflops: float) -> dict:
         "hht_reused_us_el": r["hht"]["reused"]["best"] / ne * 1e6,
         "hht_reused_cpu_us_el": r["hht"]["reused"]["cpu_best"] / ne * 1e6,
         "hht_refreshed_cpu_us_el": r["hht"]["refreshed"]["cpu_best"] / ne * 1e6,
-        "set_q_us": r["set_q"]["best"] * 1e6, "to_numpy_us": r["force_to_numpy"]["best"] * 1e6,
+        "set_q_us": r["set_q"]["best"] * 1e6,
         "hht_refreshed_us_el": r["hht"]["refreshed"]["best"] / ne * 1e6,
         "explicit_ms": r["explicit"]["best"] * 1e3,
         "explicit_us_el": r["explicit"]["best"] / ne * 1e6,
@@ -725,10 +799,18 @@ def derived(r: dict, matmul_gflops: float) -> dict:
         for mode in ("reused", "refreshed"):
             d[f"hht_{mode}_1thread_ms"] = r["hht_1thread"][mode]["best"] * 1e3
             d[f"hht_{mode}_1thread_us_el"] = r["hht_1thread"][mode]["best"] / ne * 1e6
-    if "force_kernel_gp_layout" in r:
-        d["gp_layout_us"] = us("force_kernel_gp_layout")
-        d["layout_speedup"] = r["force_kernel_gp_layout"]["best"] / min(r["force_kernel_again"]["best"],
-                                                                        r["force_kernel"]["best"])
+    v = r.get("variants")
+    if v:
+        ng_ratio = 25.0 / 16.0
+        d["gather_us"] = v["force_kernel_gather"]["best"] / ne * 1e6
+        d["atomic_us"] = v["force_kernel_atomic"]["best"] / ne * 1e6
+        d["gauss5_us"] = v["force_kernel_gauss5"]["best"] / ne * 1e6
+        d["gauss5_over_4"] = d["gauss5_us"] / d["gather_us"]
+        d["gauss5_over_4_per_point"] = d["gauss5_over_4"] / ng_ratio
+        d["energy_gauss4_rel"] = v["energy_gauss4"] / v["energy_gauss5"] - 1.0
+        if "tip_uz_linear" in v:
+            t = v["tip_uz_linear"]
+            d["tip_gauss4_rel"] = t["gauss4"] / t["gauss5"] - 1.0
     return d
 
 
@@ -742,17 +824,16 @@ def print_tables(results: dict) -> str:
     lines.append("Element kernels (us per element, best of repeats; GFLOP/s from the hand count; kernel = "
                  "kernel alone, call = q in, kernel, result out)")
     h = (f"{'sections':>10} {'elem':>6} {'n_free':>7} | {'force':>7} {'kernel':>7} {'GF/s':>5} {'%mm':>5} | "
-         f"{'numpy':>7} {'np/ti':>6} | {'energy':>7} | {'tangent':>8} {'/force':>6} {'cpu':>5} | {'gp-lay':>7} {'x':>4}")
+         f"{'numpy':>7} {'np/ti':>6} | {'energy':>7} | {'tangent':>8} {'/force':>6} {'cpu':>5}")
     lines.append(h)
     lines.append("-" * len(h))
     for r in sizes:
         d = r["derived"]
-        gp = f"{d['gp_layout_us']:7.2f} {d['layout_speedup']:4.1f}" if "gp_layout_us" in d else f"{'':7} {'':4}"
         lines.append(
             f"{label(r['spec']):>10} {r['n_elements']:6d} {r['n_free']:7d} | {d['force_call_us']:7.2f} "
             f"{d['force_kernel_us']:7.2f} {d['force_gflops']:5.2f} {100 * d['force_fraction_of_matmul']:4.1f}% | "
             f"{d['numpy_us']:7.2f} {d['numpy_over_taichi_call']:6.2f} | {d['energy_call_us']:7.2f} | "
-            f"{d['tangent_call_us']:8.1f} {d['tangent_in_forces']:6.1f} {d['tangent_in_forces_cpu']:5.1f} | {gp}")
+            f"{d['tangent_call_us']:8.1f} {d['tangent_in_forces']:6.1f} {d['tangent_in_forces_cpu']:5.1f}")
     lines.append("")
     lines.append("Solver pieces (ms, best of repeats; HHT and explicit: ms per step and us per element per "
                  "step, best of the steps; 1t = SciPy's BLAS on one thread)")
@@ -778,23 +859,48 @@ def print_tables(results: dict) -> str:
     for r in results["sizes"]:
         if "error" in r:
             lines.append(f"{label(r['spec'])}: FAILED {r['error'][:300]}")
-    side = [r for r in sizes if "gp_layout_us" in r["derived"]]
+    side = [r for r in sizes if "gather_us" in r["derived"]]
     if side:
         lines.append("")
-        lines.append("The two kernel changes of docs/performance.md, old and new side by side in one process "
-                     "(us per element)")
-        h = (f"{'sections':>10} | {'force: gp layout':>16} {'element':>8} {'x':>5} | {'explicit: U pass':>16} "
-             f"{'U reused':>8} {'x':>5} | {'HHT reuse: U pass':>17} {'U reused':>8} {'x':>5}")
+        lines.append("Kernel experiments side by side in one process (us per element; bits = entries that "
+                     "differ over 5 repeated evaluations at one q; Gauss 4 vs 5: relative difference of U and "
+                     "of the linear tip u_z, 5 x 5 taken as the reference; U pass = the energy by its own kernel)")
+        h = (f"{'sections':>10} | {'gather':>7} {'atomic':>7} {'x':>5} {'bits g/a':>9} | {'gauss5':>7} {'x':>5} "
+             f"{'/point':>6} {'dU 4v5':>8} {'dtip 4v5':>8} | {'explicit U pass':>15} {'U reused':>8} {'x':>5} | "
+             f"{'HHT U pass':>10} {'U reused':>8} {'x':>5}")
         lines.append(h)
         lines.append("-" * len(h))
         for r in side:
             d = r["derived"]
-            new_force = min(r["force_kernel"]["best"], r["force_kernel_again"]["best"]) / r["n_elements"] * 1e6
+            v = r["variants"]
             lines.append(
-                f"{label(r['spec']):>10} | {d['gp_layout_us']:16.2f} {new_force:8.2f} {d['layout_speedup']:5.2f} | "
-                f"{d['explicit_no_reuse_us_el']:16.2f} {d['explicit_us_el']:8.2f} "
-                f"{d['explicit_no_reuse_us_el'] / d['explicit_us_el']:5.2f} | {d['hht_reused_no_reuse_us_el']:17.2f} "
+                f"{label(r['spec']):>10} | {d['gather_us']:7.3f} {d['atomic_us']:7.3f} "
+                f"{d['atomic_us'] / d['gather_us']:5.2f} {v['gather_bits_differ']:>4d}/{v['atomic_bits_differ']:<4d} | "
+                f"{d['gauss5_us']:7.3f} {d['gauss5_over_4']:5.2f} {d['gauss5_over_4_per_point']:6.2f} "
+                f"{d['energy_gauss4_rel']:8.1e} {d.get('tip_gauss4_rel', nan):8.1e} | "
+                f"{d['explicit_no_reuse_us_el']:15.2f} {d['explicit_us_el']:8.2f} "
+                f"{d['explicit_no_reuse_us_el'] / d['explicit_us_el']:5.2f} | {d['hht_reused_no_reuse_us_el']:10.2f} "
                 f"{d['hht_reused_us_el']:8.2f} {d['hht_reused_no_reuse_us_el'] / d['hht_reused_us_el']:5.2f}")
+    f32 = [r for r in results.get("f32", []) if "error" not in r]
+    if f32:
+        lines.append("")
+        lines.append("f32 against f64 (force kernel us per element; force error against the f64 NumPy force; "
+                     "linear static tip u_z with the FD tangent of each precision)")
+        h = f"{'sections':>10} | {'f64':>7} {'f32':>7} {'x':>5} | {'force err':>9} | {'tip f64':>9} {'tip f32':>9} {'rel':>8}"
+        lines.append(h)
+        lines.append("-" * len(h))
+        by_label = {label(r["spec"]): r for r in sizes}
+        for r in f32:
+            r64 = by_label.get(label(r["spec"]))
+            if r64 is None:
+                continue
+            t64 = r64["derived"].get("gather_us", r64["derived"]["force_kernel_us"])
+            t32 = r["force_kernel"]["best"] / r["n_elements"] * 1e6
+            tip64 = (r64.get("variants") or {}).get("tip_uz_linear", {}).get("gauss4", nan)
+            tip32 = r.get("tip_uz_linear", nan)
+            lines.append(f"{label(r['spec']):>10} | {t64:7.3f} {t32:7.3f} {t64 / t32:5.2f} | "
+                         f"{r['force_rel_error']:9.1e} | {tip64:9.5f} {tip32:9.5f} {tip32 / tip64 - 1.0:8.1e}"
+                         + (f"  ({r['tip_uz_linear_error'][:60]})" if "tip_uz_linear_error" in r else ""))
     comp = results.get("compile")
     if comp:
         lines.append("")
@@ -938,7 +1044,7 @@ def main(argv=None) -> int:
         specs.append(dict(FIT_CASE))
     opts = {"threads": args.threads, "target": 0.05 if quick else 0.15, "repeats": 3 if quick else 5,
             "h_hht": 1e-3, "hht_reused": 4 if quick else 10, "hht_refreshed": 3 if quick else 5,
-            "h_explicit": 1e-7, "explicit_steps": 8 if quick else 20, "legacy": not quick,
+            "h_explicit": 1e-7, "explicit_steps": 8 if quick else 20, "variants": not quick,
             "stable_step": not quick, "stable_step_max_n": 4000, "blas_threads_env": BLAS_THREADS,
             "blas_compare": not quick}
     results = {"command": " ".join([Path(sys.executable).name, "benchmarks/run.py"] + (argv or sys.argv[1:])),
@@ -963,6 +1069,11 @@ def main(argv=None) -> int:
         else:
             print(f"  {label(spec):>10} sections: FAILED ({r['error'][:200]})", flush=True)
         results["sizes"].append(r)
+    f32_sizes = [] if quick else [sp_ for sp_ in specs if sp_.get("sections") in F32_SIZES
+                                  and sp_.get("section_model", "paper6") == "paper6"]
+    if f32_sizes:
+        print("  f32 probes ...", flush=True)
+        results["f32"] = [run_job("precision", sp_, opts) for sp_ in f32_sizes]
     if not args.no_compile:
         print("  compile probes (cold / warm offline cache) ...", flush=True)
         results["compile"] = compile_runs(opts, other_shape=not quick)

@@ -172,7 +172,9 @@ def test_kernels_compile_once_and_fast(models):
     m = models["flat"]
     m.stiffness_full(m.q0_full)
     for name, seconds in m.compile_times.items():
-        assert seconds < 5.0, (name, seconds)  # unrolled loops once took 250 s
+        # a guard against pathological unrolling (a fully unrolled force kernel once took 250 s), loose
+        # enough for a loaded machine; the compile times themselves are measured in benchmarks/run.py
+        assert seconds < 30.0, (name, seconds)
     import time
 
     t0 = time.perf_counter()

@@ -220,15 +220,17 @@ def test_killed_run_leaves_readable_results_and_resume_finishes_it(tmp_path, str
     np.testing.assert_allclose(h_res, h_ref, rtol=0, atol=1e-12)
 
 
-def test_ctrl_c_exits_130_with_status_interrupted(tmp_path):
-    """SIGINT after the first checkpoints: exit status 130, one line on stderr, summary.json status
-    "interrupted" with the results so far, and a checkpoint to resume from."""
-    out = tmp_path / "sigint"
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_ctrl_c_exits_130_with_status_interrupted(tmp_path, sig):
+    """SIGINT (Ctrl-C) or SIGTERM (a batch scheduler, `timeout`) after the first checkpoints: exit
+    status 130, one line on stderr, summary.json status "interrupted" with the results so far, and a
+    checkpoint to resume from."""
+    out = tmp_path / "sig"
     case_file = tmp_path / "strip.toml"
     case_file.write_text(case_to_toml(strip_case(out, t_end=5.0, checkpoint_every=5)))
     proc = start_cli(case_file, out)
     wait_for_checkpoint(proc, out)
-    rc, err = kill_and_wait(proc, signal.SIGINT)
+    rc, err = kill_and_wait(proc, sig)
     assert rc == 130, err
     assert err.strip().splitlines() == ["ancf-blade: interrupted; results written so far are kept"], err
     files = check_readable(out)

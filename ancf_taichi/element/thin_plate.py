@@ -22,9 +22,16 @@ u = q - q0, so that it is exactly zero in the reference configuration and free o
 r_a . r_b - R_a . R_b; the finite-difference tangent then resolves the small bending stiffness next to
 the large membrane one.
 
-Everything that changes between calls (q) goes through reused fields; material scalars are 0-d fields;
-all loops over nodal vectors and Gauss points are run-time loops (only 3-vector and 2 x 2 operations are
-unrolled), so each kernel compiles once, in well under a second.
+Everything that changes between calls (q) goes through reused fields; material scalars are 0-d fields,
+so each kernel compiles once. The loops over Gauss points and elements are run-time loops. The loops over
+the 12 nodal vectors are unrolled in the force kernel and in the tangent's scatter (``unroll`` below):
+the element's 36-vectors then stay in registers, which made the force kernel 3x faster for a compile
+time of about 3 s instead of 1 s (docs/performance.md); unrolling the Gauss-point loop as well is what
+once took 250 s to compile, and is not done.
+
+Assembly (``assembly``): by default race-free - each element writes its 36-vector, then each node sums
+the rows of its elements in a fixed order - so forces are bit-for-bit reproducible; atomic adds are the
+alternative (same speed within 10 %, last bits vary with the thread schedule).
 """
 # no "from __future__ import annotations": Taichi reads the kernel argument annotations as types
 
@@ -97,30 +104,48 @@ class ThinPlateKernels:
     material : MaterialConfig  (E in Pa, nu, thickness in m; rho is not used here)
     gauss : int
         Points per direction of the tensor Gauss rule of the elastic terms (4 or 5 are usual).
+    assembly : "gather" or "atomic"
+        How element forces reach the global vector. "gather" (default): each element writes its 36-vector,
+        then each node sums its elements' entries in a fixed order, so the force is bit-for-bit the same
+        on every run and thread count. "atomic": each element adds its entries with atomic adds (the
+        order, and so the last bits, vary between runs). docs/performance.md measures both.
     """
 
-    def __init__(self, mesh, material, gauss: int = 4):
+    ASSEMBLY = ("gather", "atomic")
+
+    def __init__(self, mesh, material, gauss: int = 4, assembly: str = "gather"):
         self.gauss = check_int("gauss", gauss, 2, 10)
+        self.assembly = check_choice("assembly", assembly, self.ASSEMBLY)
         self.n_elem = mesh.n_elements
         self.n_gp = self.gauss**2
         self.n_dofs = mesh.n_dofs
-        self.eps_machine = float(np.finfo(np.float32 if _default_fp_is_f32() else np.float64).eps)
+        self.np_float = np.float32 if _default_fp_is_f32() else np.float64  # numpy type of Taichi's float
+        self.eps_machine = float(np.finfo(self.np_float).eps)
         ne, ng = self.n_elem, self.n_gp
 
         # -- fields ---------------------------------------------------------------------------------
         self.q = ti.field(float, shape=self.n_dofs)  # current full coordinates
         self.q0 = ti.field(float, shape=self.n_dofs)  # reference full coordinates
-        self.force = ti.field(float, shape=self.n_dofs)  # dU/dq (full)
         self.conn = ti.field(ti.i32, shape=(ne, 4))  # element nodes
         self.size = ti.field(float, shape=(ne, 2))  # (a, b)
-        self.tab = ti.field(float, shape=(6, ng, N_VEC))  # normalised N, N_xi, N_eta, N_xixi, ...
+        self.tab5 = ti.Vector.field(5, float, shape=(ng, N_VEC))  # normalised N_xi, N_eta, N_xixi, ...
         self.R = ti.Vector.field(3, float, shape=(ne, ng, 2))  # R_x, R_y at the Gauss points
         self.Acon = ti.field(float, shape=(ne, ng, 3))  # A^xx, A^yy, A^xy
         self.Bref = ti.field(float, shape=(ne, ng, 3))  # B_xx, B_yy, B_xy
         self.wdet = ti.field(float, shape=(ne, ng))  # w sqrt(det A) a b
         self.Ke = ti.field(float, shape=(ne, N_COORD, N_COORD))  # element tangents d2U/dq_e^2
         self.fbase = ti.field(float, shape=(ne, N_COORD))  # element dU/dq_e at the base state
+        self.interp = ti.Vector.field(15, float, shape=(ne, ng))  # u_x, u_y, r_xx, r_yy, r_xy (tangent)
         self.energy = ti.field(float, shape=())
+        self.fe = ti.field(float, shape=(ne, N_COORD))  # element forces (gather assembly)
+        n_nodes = mesh.nodes.shape[0]
+        slots = np.argsort(mesh.elements.reshape(-1), kind="stable")  # (element * 4 + local node), by node
+        counts = np.bincount(mesh.elements.reshape(-1), minlength=n_nodes)
+        self.node_ptr = ti.field(ti.i32, shape=n_nodes + 1)  # node n's slots: node_slot[ptr[n]:ptr[n+1]]
+        self.node_slot = ti.field(ti.i32, shape=max(slots.size, 1))
+        self.node_ptr.from_numpy(np.concatenate([[0], np.cumsum(counts)]).astype(np.int32))
+        self.node_slot.from_numpy(slots.astype(np.int32))
+        self.n_nodes = n_nodes
         self.E = ti.field(float, shape=())
         self.nu = ti.field(float, shape=())
         self.thickness = ti.field(float, shape=())
@@ -133,7 +158,7 @@ class ThinPlateKernels:
         self.q.from_numpy(e0)
         self.conn.from_numpy(np.ascontiguousarray(mesh.elements, dtype=np.int32))
         self.size.from_numpy(np.ascontiguousarray(mesh.size, dtype=np.float64))
-        self.tab.from_numpy(np.ascontiguousarray(tables))
+        self.tab5.from_numpy(np.ascontiguousarray(np.moveaxis(tables[1:], 0, -1)))  # (n_gp, 12, 5)
         self.R.from_numpy(np.ascontiguousarray(ref["R"]))
         self.Acon.from_numpy(np.ascontiguousarray(ref["Acon"]))
         self.Bref.from_numpy(np.ascontiguousarray(ref["Bref"]))
@@ -141,7 +166,7 @@ class ThinPlateKernels:
         self.reference = ref
         self.set_material(material)
         self.compile_times: dict = {}
-        self._energy_q = None  # the full q whose strain energy self.energy holds (set by the force kernel)
+        self._energy_q = None  # the full q whose strain energy _energy_sum holds (set by the force call)
 
     # -- python side ------------------------------------------------------------------------------------
     def set_material(self, material) -> None:
@@ -172,16 +197,25 @@ class ThinPlateKernels:
         The force kernel sums the strain energy as well; a following ``strain_energy`` at the same q (the
         integrators' energy balance after each step) returns it without another pass over the elements.
         """
-        self.set_q(q_full)
-        self._timed("force", self._force_kernel)
+        q = np.ascontiguousarray(q_full, dtype=self.np_float)
+        if q.shape != (self.n_dofs,):
+            raise ValueError(f"q has shape {q.shape}, expected ({self.n_dofs},)")
+        We = np.empty(self.n_elem, dtype=self.np_float)
+        if self.assembly == "gather":
+            force = np.empty(self.n_dofs, dtype=self.np_float)
+            self._timed("force", self._force_kernel_gather, q, force, We)
+        else:
+            force = np.zeros(self.n_dofs, dtype=self.np_float)
+            self._timed("force", self._force_kernel, q, force, We)
+        self._energy_sum = float(np.sum(We, dtype=np.float64))  # in element order: reproducible
         self._energy_q = np.array(q_full, dtype=np.float64)
-        return np.asarray(self.force.to_numpy(), dtype=np.float64)
+        return force if force.dtype == np.float64 else force.astype(np.float64)
 
     def strain_energy(self, q_full: np.ndarray) -> float:
         """U (J) at the full coordinates q."""
         q_full = np.asarray(q_full, dtype=np.float64)
         if self._energy_q is not None and np.array_equal(q_full, self._energy_q):
-            return float(self.energy[None])  # summed by the last force evaluation, at this very q
+            return self._energy_sum  # summed by the last force evaluation, at this very q
         self.set_q(q_full)
         self._timed("energy", self._energy_kernel)
         self._energy_q = q_full.copy()
@@ -216,35 +250,77 @@ class ThinPlateKernels:
         return s
 
     @ti.func
-    def _point(self, e, g, jp, hp):
-        """Force coefficients and energy density at Gauss point g of element e.
+    def _gather(self, q: ti.template(), e, unroll: ti.template()):
+        """The element's coordinates q_e and displacements u_e = q_e - q0_e (36-vectors, read once per
+        element), each nodal vector pre-multiplied by its gradient factor [1, a, b], so that the Gauss-point
+        sums read the normalised tables directly. ``q``: the full coordinates (the field ``self.q`` or an
+        ndarray argument of the kernel); ``unroll``: see ``_interpolate``."""
+        qe = ti.Vector.zero(float, N_COORD)
+        ue = ti.Vector.zero(float, N_COORD)
+        if ti.static(unroll):
+            for k in ti.static(range(N_VEC)):
+                self._gather_k(q, e, k, qe, ue)
+        else:
+            for k in range(N_VEC):
+                self._gather_k(q, e, k, qe, ue)
+        return qe, ue
 
-        Element coordinate jp (0..35; -1 for none) is perturbed by hp. Returns (Px, Py, Mxx, Myy, Mxy, W)
-        scaled by the weight w sqrt(det A) a b: the element force on nodal vector k is
-        Px N_k,x + Py N_k,y + Mxx N_k,xx + Myy N_k,yy + Mxy N_k,xy, and W is the energy contribution.
+    @ti.func
+    def _gather_k(self, q: ti.template(), e, k, qe: ti.template(), ue: ti.template()):
+        d = 9 * self.conn[e, k // 3] + 3 * (k % 3)
+        s = self._gscale(k, self.size[e, 0], self.size[e, 1])
+        for c in ti.static(range(3)):
+            qe[3 * k + c] = s * q[d + c]
+            ue[3 * k + c] = s * (q[d + c] - self.q0[d + c])
+
+    @ti.func
+    def _interpolate(self, e, g, qe, ue, unroll: ti.template()):
+        """u_x, u_y, r_xx, r_yy, r_xy at Gauss point g of element e from the scaled coordinates of
+        ``_gather`` (5 x 12 x 3 multiply-adds with the normalised tables, then the 1/a, 1/b factors).
+
+        ``unroll`` (compile-time): unroll the loop over the 12 nodal vectors, so that the element's
+        36-vectors live in registers instead of on the stack. The force kernel does (2.1x faster, compile
+        2.7 s instead of 1.0 s: docs/performance.md); the tangent, which runs 37 copies per element in
+        parallel, is faster with the run-time loop.
         """
-        a = self.size[e, 0]
-        b = self.size[e, 1]
         ux = ti.Vector([0.0, 0.0, 0.0])
         uy = ti.Vector([0.0, 0.0, 0.0])
         rxx = ti.Vector([0.0, 0.0, 0.0])
         ryy = ti.Vector([0.0, 0.0, 0.0])
         rxy = ti.Vector([0.0, 0.0, 0.0])
-        for k in range(N_VEC):  # run-time loop over the 12 nodal vectors
-            d = 9 * self.conn[e, k // 3] + 3 * (k % 3)
-            qk = ti.Vector([self.q[d], self.q[d + 1], self.q[d + 2]])
-            uk = qk - ti.Vector([self.q0[d], self.q0[d + 1], self.q0[d + 2]])
-            if k == jp // 3 and jp >= 0:
-                for c in ti.static(range(3)):
-                    if c == jp % 3:
-                        qk[c] += hp
-                        uk[c] += hp
-            s = self._gscale(k, a, b)
-            ux += (self.tab[1, g, k] * s / a) * uk
-            uy += (self.tab[2, g, k] * s / b) * uk
-            rxx += (self.tab[3, g, k] * s / (a * a)) * qk
-            ryy += (self.tab[4, g, k] * s / (b * b)) * qk
-            rxy += (self.tab[5, g, k] * s / (a * b)) * qk
+        if ti.static(unroll):
+            for k in ti.static(range(N_VEC)):
+                self._interpolate_k(g, k, qe, ue, ux, uy, rxx, ryy, rxy)
+        else:
+            for k in range(N_VEC):  # run-time loop over the 12 nodal vectors
+                self._interpolate_k(g, k, qe, ue, ux, uy, rxx, ryy, rxy)
+        ia = 1.0 / self.size[e, 0]
+        ib = 1.0 / self.size[e, 1]
+        return ux * ia, uy * ib, rxx * (ia * ia), ryy * (ib * ib), rxy * (ia * ib)
+
+    @ti.func
+    def _interpolate_k(self, g, k, qe, ue, ux: ti.template(), uy: ti.template(), rxx: ti.template(),
+                       ryy: ti.template(), rxy: ti.template()):
+        uk = ti.Vector([ue[3 * k], ue[3 * k + 1], ue[3 * k + 2]])
+        qk = ti.Vector([qe[3 * k], qe[3 * k + 1], qe[3 * k + 2]])
+        t = self.tab5[g, k]
+        ux += t[0] * uk
+        uy += t[1] * uk
+        rxx += t[2] * qk
+        ryy += t[3] * qk
+        rxy += t[4] * qk
+
+    @ti.func
+    def _point(self, e, g, ux, uy, rxx, ryy, rxy):
+        """Force coefficients and energy density at Gauss point g of element e from its interpolants.
+
+        Returns (Px, Py, Mxx, Myy, Mxy, W), already divided by the element's a, b factors of the
+        derivatives they multiply and scaled by the weight w sqrt(det A) a b: the element force on nodal
+        vector k is s_k (Px Nh_k,xi + Py Nh_k,eta + Mxx Nh_k,xixi + Myy Nh_k,etaeta + Mxy Nh_k,xieta)
+        with the normalised tables Nh and s_k = [1, a, b]; W is the energy contribution.
+        """
+        ia = 1.0 / self.size[e, 0]
+        ib = 1.0 / self.size[e, 1]
         Rx = self.R[e, g, 0]
         Ry = self.R[e, g, 1]
         rx = Rx + ux
@@ -281,51 +357,102 @@ class ThinPlateKernels:
         Px += ry.cross(w)
         Py += w.cross(rx)
         wd = self.wdet[e, g]
-        return (wd * Px, wd * Py, (wd * mm[0, 0]) * nh, (wd * mm[1, 1]) * nh,
-                (2.0 * wd * mm[0, 1]) * nh, wd * W)
+        return ((wd * ia) * Px, (wd * ib) * Py, (wd * mm[0, 0] * ia * ia) * nh, (wd * mm[1, 1] * ib * ib) * nh,
+                (2.0 * wd * mm[0, 1] * ia * ib) * nh, wd * W)
 
     @ti.func
-    def _nodal(self, e, g, k, Px, Py, Mxx, Myy, Mxy):
-        """Force on nodal vector k from the Gauss-point coefficients."""
-        a = self.size[e, 0]
-        b = self.size[e, 1]
-        s = self._gscale(k, a, b)
-        return s * (
-            (self.tab[1, g, k] / a) * Px + (self.tab[2, g, k] / b) * Py
-            + (self.tab[3, g, k] / (a * a)) * Mxx + (self.tab[4, g, k] / (b * b)) * Myy
-            + (self.tab[5, g, k] / (a * b)) * Mxy
-        )
+    def _element_force(self, e, qe, ue, unroll: ti.template()):
+        """(36-vector force dU_e/dq_e, energy U_e) of element e at the scaled coordinates (qe, ue)."""
+        acc = ti.Vector.zero(float, N_COORD)
+        We = 0.0
+        for g in range(self.n_gp):
+            ux, uy, rxx, ryy, rxy = self._interpolate(e, g, qe, ue, unroll)
+            Px, Py, Mxx, Myy, Mxy, W = self._point(e, g, ux, uy, rxx, ryy, rxy)
+            We += W
+            self._scatter_point(g, acc, Px, Py, Mxx, Myy, Mxy, unroll)
+        self._scale_rows(e, acc, unroll)
+        return acc, We
+
+    @ti.func
+    def _scatter_point(self, g, acc: ti.template(), Px, Py, Mxx, Myy, Mxy, unroll: ti.template()):
+        """acc_k += Px Nh_k,xi + Py Nh_k,eta + ... over the 12 nodal vectors (before the s_k factors)."""
+        if ti.static(unroll):
+            for k in ti.static(range(N_VEC)):
+                self._scatter_k(g, k, acc, Px, Py, Mxx, Myy, Mxy)
+        else:
+            for k in range(N_VEC):
+                self._scatter_k(g, k, acc, Px, Py, Mxx, Myy, Mxy)
+
+    @ti.func
+    def _scatter_k(self, g, k, acc: ti.template(), Px, Py, Mxx, Myy, Mxy):
+        t = self.tab5[g, k]
+        f = t[0] * Px + t[1] * Py + t[2] * Mxx + t[3] * Myy + t[4] * Mxy
+        for c in ti.static(range(3)):
+            acc[3 * k + c] += f[c]
+
+    @ti.func
+    def _scale_rows(self, e, acc: ti.template(), unroll: ti.template()):
+        """The gradient factors s_k = [1, a, b] of the element-force rows."""
+        if ti.static(unroll):
+            for k in ti.static(range(N_VEC)):
+                self._scale_row_k(e, k, acc)
+        else:
+            for k in range(N_VEC):
+                self._scale_row_k(e, k, acc)
+
+    @ti.func
+    def _scale_row_k(self, e, k, acc: ti.template()):
+        s = self._gscale(k, self.size[e, 0], self.size[e, 1])
+        for c in ti.static(range(3)):
+            acc[3 * k + c] *= s
 
     @ti.kernel
-    def _force_kernel(self):
+    def _force_kernel(self, q: ti.types.ndarray(ndim=1), force: ti.types.ndarray(ndim=1),
+                      We: ti.types.ndarray(ndim=1)):
         # one thread per element: the Gauss-point sum goes into a local 36-vector, then 36 atomic adds
-        # into the global force. (Parallel over elements x Gauss points, with 36 atomics per point, ran
-        # 2-3.7x slower on 2 CPU cores: benchmarks/run.py, docs/performance.md.)
-        # The strain energy comes with it (one add per Gauss point).
-        self.energy[None] = 0.0
-        for i in self.force:
-            self.force[i] = 0.0
+        # into the global force, which the caller passes zeroed (docs/performance.md compares this with
+        # the race-free gather). The element energies go to We. q, force and We are the caller's numpy
+        # arrays (on the CPU read and written in place: no copies in or out, one launch, one task).
         for e in range(self.n_elem):
-            acc = ti.Vector.zero(float, N_COORD)
-            We = 0.0
-            for g in range(self.n_gp):
-                Px, Py, Mxx, Myy, Mxy, W = self._point(e, g, -1, 0.0)
-                We += W
-                for k in range(N_VEC):
-                    f = self._nodal(e, g, k, Px, Py, Mxx, Myy, Mxy)
-                    for c in ti.static(range(3)):
-                        acc[3 * k + c] += f[c]
-            for k in range(N_VEC):
+            qe, ue = self._gather(q, e, True)
+            acc, W = self._element_force(e, qe, ue, True)
+            for k in ti.static(range(N_VEC)):  # static: acc stays in registers
                 d = 9 * self.conn[e, k // 3] + 3 * (k % 3)
                 for c in ti.static(range(3)):
-                    ti.atomic_add(self.force[d + c], acc[3 * k + c])
-            ti.atomic_add(self.energy[None], We)
+                    ti.atomic_add(force[d + c], acc[3 * k + c])
+            We[e] = W
+
+    @ti.kernel
+    def _force_kernel_gather(self, q: ti.types.ndarray(ndim=1), force: ti.types.ndarray(ndim=1),
+                             We: ti.types.ndarray(ndim=1)):
+        # race-free: element forces into fe, then every node sums its elements' rows in slot order; the
+        # element energies go to We (summed by numpy, in element order). No atomics: bit-for-bit
+        # reproducible. q, force, We: the caller's numpy arrays, as in _force_kernel.
+        for e in range(self.n_elem):
+            qe, ue = self._gather(q, e, True)
+            acc, W = self._element_force(e, qe, ue, True)
+            for k in ti.static(range(N_VEC)):  # static (12 x 3, each under Taichi's unrolling warning
+                for c in ti.static(range(3)):  # limit of 32): acc stays in registers
+                    self.fe[e, 3 * k + c] = acc[3 * k + c]
+            We[e] = W
+        for n in range(self.n_nodes):
+            f = ti.Vector.zero(float, 9)
+            for p in range(self.node_ptr[n], self.node_ptr[n + 1]):
+                slot = self.node_slot[p]
+                e = slot // 4
+                base = 9 * (slot % 4)
+                for c in ti.static(range(9)):
+                    f[c] += self.fe[e, base + c]
+            for c in ti.static(range(9)):
+                force[9 * n + c] = f[c]
 
     @ti.kernel
     def _energy_kernel(self):
         self.energy[None] = 0.0
         for e, g in ti.ndrange(self.n_elem, self.n_gp):
-            Px, Py, Mxx, Myy, Mxy, W = self._point(e, g, -1, 0.0)
+            qe, ue = self._gather(self.q, e, False)
+            ux, uy, rxx, ryy, rxy = self._interpolate(e, g, qe, ue, False)
+            Px, Py, Mxx, Myy, Mxy, W = self._point(e, g, ux, uy, rxx, ryy, rxy)
             ti.atomic_add(self.energy[None], W)
 
     @ti.func
@@ -337,38 +464,63 @@ class ThinPlateKernels:
 
     @ti.kernel
     def _tangent_kernel(self, rel: float, central: ti.i32):
-        # one thread per (element, perturbed coordinate); j = 36 is the unperturbed element force. Each
-        # thread owns column j of K_e (or fbase), accumulated in a local 36-vector: no atomics.
-        for e, j in ti.ndrange(self.n_elem, N_COORD + 1):
-            acc = ti.Vector.zero(float, N_COORD)
-            n_sign = 1 + central
-            if j == N_COORD and central == 1:
-                n_sign = 0  # central differences need no base state
-            h = self._step(e, j, rel)
-            for s in range(n_sign):
-                sign = 1.0 - 2.0 * s
-                hp = sign * h
-                jp = j
-                if j == N_COORD:
-                    jp = -1
-                    hp = 0.0
-                for g in range(self.n_gp):
-                    Px, Py, Mxx, Myy, Mxy, W = self._point(e, g, jp, hp)
-                    for k in range(N_VEC):
-                        f = self._nodal(e, g, k, Px, Py, Mxx, Myy, Mxy)
-                        for c in ti.static(range(3)):
-                            acc[3 * k + c] += sign * f[c]
+        # 1. per element: the interpolants of the unperturbed state at every Gauss point, and (forward
+        #    differences) the unperturbed element force fbase
+        #    (run-time loops: compiled in a fraction of the unrolled version's time, run once per tangent)
+        for e in range(self.n_elem):
+            qe, ue = self._gather(self.q, e, False)
+            for g in range(self.n_gp):
+                ux, uy, rxx, ryy, rxy = self._interpolate(e, g, qe, ue, False)
+                for c in ti.static(range(3)):
+                    self.interp[e, g][c] = ux[c]
+                    self.interp[e, g][3 + c] = uy[c]
+                    self.interp[e, g][6 + c] = rxx[c]
+                    self.interp[e, g][9 + c] = ryy[c]
+                    self.interp[e, g][12 + c] = rxy[c]
+            acc, We = self._element_force(e, qe, ue, False)  # (not needed for central differences)
             for i in range(N_COORD):
-                if j < N_COORD:
-                    self.Ke[e, i, j] = acc[i]
-                else:
-                    self.fbase[e, i] = acc[i]
-        for e, i, j in ti.ndrange(self.n_elem, N_COORD, N_COORD):
+                self.fbase[e, i] = acc[i]
+        # 2. one thread per (element, perturbed coordinate j = 3 k + c): perturbing it by h moves component
+        #    c of the five interpolants by h s_k Nh_k,d / (a, b factors), so the perturbed state costs 5
+        #    multiply-adds per Gauss point, not a gather and 180. Each thread owns column j of K_e, in a
+        #    local 36-vector: no atomics. The scatter over the 12 nodal vectors is unrolled (the column
+        #    stays in registers). (Computing only the rows k >= j // 3 and mirroring the rest, half the
+        #    scatter, ran 1.45x slower: the run-time branches break the straight-line code.)
+        for e, j in ti.ndrange(self.n_elem, N_COORD):
+            a = self.size[e, 0]
+            b = self.size[e, 1]
+            ia = 1.0 / a
+            ib = 1.0 / b
             h = self._step(e, j, rel)
-            if central == 1:
-                self.Ke[e, i, j] = self.Ke[e, i, j] / (2.0 * h)
-            else:
-                self.Ke[e, i, j] = (self.Ke[e, i, j] - self.fbase[e, i]) / h
+            k = j // 3
+            sj = h * self._gscale(k, a, b)  # the perturbation in the scaled coordinates of _gather
+            ec = ti.Vector([0.0, 0.0, 0.0])  # unit vector of component j % 3 (no dynamic index: registers)
+            for c in ti.static(range(3)):
+                if j % 3 == c:
+                    ec[c] = 1.0
+            col = ti.Vector.zero(float, N_COORD)
+            for s in range(1 + central):
+                sign = 1.0 - 2.0 * s
+                acc = ti.Vector.zero(float, N_COORD)
+                for g in range(self.n_gp):
+                    p = self.interp[e, g]
+                    t = self.tab5[g, k] * (sign * sj)
+                    ux = ti.Vector([p[0], p[1], p[2]]) + (t[0] * ia) * ec
+                    uy = ti.Vector([p[3], p[4], p[5]]) + (t[1] * ib) * ec
+                    rxx = ti.Vector([p[6], p[7], p[8]]) + (t[2] * ia * ia) * ec
+                    ryy = ti.Vector([p[9], p[10], p[11]]) + (t[3] * ib * ib) * ec
+                    rxy = ti.Vector([p[12], p[13], p[14]]) + (t[4] * ia * ib) * ec
+                    Px, Py, Mxx, Myy, Mxy, W = self._point(e, g, ux, uy, rxx, ryy, rxy)
+                    self._scatter_point(g, acc, Px, Py, Mxx, Myy, Mxy, True)
+                col += sign * acc
+            self._scale_rows(e, col, True)
+            # 3. the difference quotient of column j: (f(+h) - f(0)) / h or (f(+h) - f(-h)) / (2 h)
+            base = 1.0 - central  # fbase enters forward differences only
+            inv = 1.0 / ((1.0 + central) * h)
+            for k2 in ti.static(range(N_VEC)):
+                for c in ti.static(range(3)):
+                    i = 3 * k2 + c
+                    self.Ke[e, i, j] = (col[i] - base * self.fbase[e, i]) * inv
 
 
 def _default_fp_is_f32() -> bool:
