@@ -24,6 +24,14 @@ each kernel (subprocesses with an empty Taichi offline cache, then the same cach
 dense matmul rate (numpy 2000 x 2000, the arithmetic ceiling), the default case ``ancf-blade run``
 (2 s of gravity) with a cold and a warm cache.
 
+Side by side in the same processes (full run): the kernel experiments of docs/performance.md - race-free
+gather assembly against atomic adds (time, reproducibility of the bits), Gauss 5 x 5 against 4 x 4 (time,
+strain energy and linear tip deflection), the energy by its own kernel against the force kernel's sum -
+and, in fresh processes, the force kernel with f32 (time, error) and on the GPU back ends (cuda, vulkan;
+reported where Taichi finds a device, skipped with the reason otherwise). The factorisation choices and
+the Newton-matrix refresh policy have their own scripts (benchmarks/linear_solvers.py,
+benchmarks/newton_refresh.py), the Exudyn comparison too (benchmarks/exudyn_plate.py).
+
 Times are the best of several repeats (the machine is shared: best-of is the least noisy estimate of
 the cost); medians are in the JSON. Compare numbers of one run side by side, not across runs.
 """
@@ -585,12 +593,58 @@ def precision_probe(spec: dict, opts: dict) -> dict:
     return res
 
 
+GPU_ARCHES = (("cuda", "f64"), ("vulkan", "f32"))  # Vulkan devices rarely have f64
+GPU_SIZES = (16, 128, 512)
+
+
+def gpu_probe(spec: dict, opts: dict) -> dict:
+    """The force kernel on a GPU back end (a fresh process): skipped, with the reason, where Taichi
+    falls back to the CPU; otherwise its time at GPU_SIZES and its error against the f64 NumPy force."""
+    import numpy as np
+
+    arch, precision = opts["gpu_arch"], opts["gpu_precision"]
+    from ancf_taichi.runtime import init_taichi
+
+    try:
+        ti = init_taichi(arch, precision)
+    except Exception as exc:  # no driver, no device: a result, not a failure
+        return {"arch": arch, "skipped": f"ti.init failed: {type(exc).__name__}: {exc}"[:300]}
+    got = str(ti.lang.impl.current_cfg().arch)
+    if "cpu" in got or "x64" in got or "arm64" in got:
+        return {"arch": arch, "skipped": f"no {arch} device: Taichi fell back to {got}"}
+    from ancf_taichi.geometry import build_mesh
+    from ancf_taichi.model import Model
+    from numpy_force import NumpyForce
+
+    out = {"arch": arch, "precision": precision, "device_arch": got, "sizes": []}
+    for ns in GPU_SIZES:
+        case = blade_case({"sections": ns})
+        mesh = build_mesh(case.geometry)
+        model = Model(mesh, case.material, case.loads, gauss=case.solver.gauss)
+        k = model.kernels
+        _, q_full = deformed_state(model)
+        g = k.gradient(q_full)
+        g64 = NumpyForce(mesh, case.material, case.solver.gauss).gradient(q_full)
+
+        def call():
+            k.gradient(q_full)
+            ti.sync()
+
+        out["sizes"].append({"sections": ns, "n_elements": mesh.n_elements,
+                             "rel_error": float(np.abs(g - g64).max() / np.abs(g64).max()),
+                             "force_call": timeit(call, opts["target"], opts["repeats"]),
+                             "tangent_call": timeit(lambda: k.element_tangents(q_full), opts["target"], 2)})
+    return out
+
+
 def worker_main(args) -> int:
     job = json.loads(Path(args.worker).read_text())
     if job["kind"] == "size":
         res = measure_size(job["spec"], job["opts"])
     elif job["kind"] == "precision":
         res = precision_probe(job["spec"], job["opts"])
+    elif job["kind"] == "gpu":
+        res = gpu_probe(job["spec"], job["opts"])
     else:
         res = compile_probe(job["spec"], job["opts"])
     Path(job["result"]).write_text(json.dumps(res))
@@ -901,6 +955,19 @@ def print_tables(results: dict) -> str:
             lines.append(f"{label(r['spec']):>10} | {t64:7.3f} {t32:7.3f} {t64 / t32:5.2f} | "
                          f"{r['force_rel_error']:9.1e} | {tip64:9.5f} {tip32:9.5f} {tip32 / tip64 - 1.0:8.1e}"
                          + (f"  ({r['tip_uz_linear_error'][:60]})" if "tip_uz_linear_error" in r else ""))
+    gpu = results.get("gpu") or []
+    if gpu:
+        lines.append("")
+        lines.append("GPU back ends (force call and FD tangent call, us per element)")
+        for g in gpu:
+            if "skipped" in g or "error" in g:
+                lines.append(f"  {g.get('arch', g.get('spec'))}: skipped - {g.get('skipped') or g.get('error')[:200]}")
+                continue
+            for r in g["sizes"]:
+                ne = r["n_elements"]
+                lines.append(f"  {g['arch']} ({g['precision']}, {g['device_arch']}) {r['sections']:4d} sections: force "
+                             f"{r['force_call']['best'] / ne * 1e6:8.3f}, tangent {r['tangent_call']['best'] / ne * 1e6:8.2f}, "
+                             f"error {r['rel_error']:.1e}")
     comp = results.get("compile")
     if comp:
         lines.append("")
@@ -1017,6 +1084,7 @@ def main(argv=None) -> int:
     ap.add_argument("--sections", type=int, nargs="*", help="override the list of sizes (paper6 blades)")
     ap.add_argument("--no-fit", action="store_true", help="skip the 128-section fit-model blade")
     ap.add_argument("--no-compile", action="store_true", help="skip the cold/warm compile probes")
+    ap.add_argument("--no-gpu", action="store_true", help="skip the GPU back-end probes (cuda, vulkan)")
     ap.add_argument("--no-default-case", action="store_true", help="skip the ancf-blade run subprocesses")
     ap.add_argument("--threads", type=int, default=os.cpu_count(), help="Taichi CPU threads (default: all cores)")
     ap.add_argument("--blas-threads", type=int, default=None,
@@ -1074,6 +1142,10 @@ def main(argv=None) -> int:
     if f32_sizes:
         print("  f32 probes ...", flush=True)
         results["f32"] = [run_job("precision", sp_, opts) for sp_ in f32_sizes]
+    if not args.no_gpu:
+        print("  GPU back ends (skipped where Taichi finds no device) ...", flush=True)
+        results["gpu"] = [run_job("gpu", {"sections": 0}, dict(opts, gpu_arch=a, gpu_precision=p))
+                          for a, p in GPU_ARCHES]
     if not args.no_compile:
         print("  compile probes (cold / warm offline cache) ...", flush=True)
         results["compile"] = compile_runs(opts, other_shape=not quick)

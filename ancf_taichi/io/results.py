@@ -77,8 +77,10 @@ def write_csv(path, header, rows) -> None:
 
 
 def write_npz(path, **arrays) -> None:
+    """Arrays to an .npz, atomically. Uncompressed: a transient run rewrites its states and checkpoint
+    at every checkpoint, and zlib on them took a sixth of a 128-section run (docs/performance.md)."""
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    np.savez(buf, **arrays)
     _atomic_write_bytes(Path(path), buf.getvalue())
 
 
