@@ -9,13 +9,23 @@ the same model (static solver, dashed): the response oscillates about it. Peak a
 
 The default is a quick 0.5 s run; ``--full`` runs the paper's 2 s.
 
-    python examples/fig19_example1_gravity.py [--full] --out results/figures
+``--refined`` adds a second figure (fig19_example1_gravity_refined.png): the refined ANCF model (fitted
+NACA 4412, 12 elements per skin, ``--refined-sections`` span sections, 8 by default) under the same full
+gravity applied suddenly, followed as far as the HHT integrator gets, with CalculiX S8R shells of its
+surface (``ancf-blade crosscheck --analyses dynamic``; needs ``ccx``, else ``--no-ccx``) up to their last
+converged increment, and the paper's model of the first figure dotted. docs/validation.md explains what
+the paper's one-section model misses: at full gravity the refined blade collapses (its static limit load
+is 0.3 g).
+
+    python examples/fig19_example1_gravity.py [--full] --out results/figures [--refined]
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-from _common import T_QUICK, annotate_stats, describe, example_case, parse_args, pyplot, run, save, static_sag
+from _common import (CCX_TIMEOUT, REFINED_SECTIONS, T_QUICK, add_refined_args, annotate_stats, describe,
+                     describe_refined, example_case, parse_args, plot_refined, pyplot, refined_case, refined_path,
+                     refined_run, run, save, static_sag)
 
 NAME = "example1"
 FIGURE = "fig19_example1_gravity.png"
@@ -33,6 +43,15 @@ def compute(t_end: float = T_QUICK, dt_output: float = 0.01, results="results/ex
     if static:
         res["static"] = static_sag(case)
     return res
+
+
+def compute_refined(t_end: float = T_QUICK, dt_output: float = 0.01, results="results/examples",
+                    sections: int = REFINED_SECTIONS, ccx: bool = True, ccx_timeout: float = CCX_TIMEOUT,
+                    geometry: dict | None = None, name: str = NAME, progress: bool = False) -> dict:
+    """The refined model of Example 1 (fit, 12 elements per skin, ``sections`` span sections) under full
+    gravity applied suddenly, and CalculiX of its surface: _common.refined_run()'s dict."""
+    case = example_case(name, results, t_end=t_end, dt_output=dt_output, geometry={**GEOMETRY, **(geometry or {})})
+    return refined_run(refined_case(case, sections), ccx=ccx, ccx_timeout=ccx_timeout, progress=progress)
 
 
 def plot(res: dict, path, title: str = "Fig. 19 (Example 1): transverse deflection of the tip edge points",
@@ -75,12 +94,22 @@ def report(res: dict, label: str = "Example 1") -> None:
             print(f"  {n:34s} static sag {res['static']['tip'][n][2]:+.4f} m ({res['static']['status']})")
 
 
+REFINED_TITLE = ("Fig. 19 (Example 1) at full gravity: refined ANCF, CalculiX shells and the paper's model "
+                 "(1 section, 6 elements)")
+
+
 def main(argv=None) -> Path:
-    args = parse_args(__doc__, argv)
+    args = parse_args(__doc__, argv, extra=add_refined_args)
     res = compute(args.t_end, results=args.results, progress=args.progress)
     report(res)
     path = plot(res, Path(args.out) / FIGURE)
     print(f"wrote {path}")
+    if args.refined:
+        ref = compute_refined(args.t_end, results=args.results, sections=args.refined_sections,
+                              ccx=not args.no_ccx, ccx_timeout=args.ccx_timeout, progress=args.progress)
+        print(describe_refined("Example 1, refined", ref))
+        p2 = plot_refined(refined_path(FIGURE, args.out), REFINED_TITLE, ref, res, "paper's model (paper6, 1 section)")
+        print(f"wrote {p2}")
     return path
 
 

@@ -8,14 +8,18 @@ comparison: the paper reports that tapering changes both the amplitude and the p
 
 The default is a quick 0.5 s run; ``--full`` runs the paper's 2 s.
 
-    python examples/fig21_example2_tapered.py [--full] --out results/figures [--no-compare]
+``--refined`` adds fig21_example2_tapered_refined.png: the refined ANCF model (fit, 12 elements per skin,
+8 span sections) of Example 2 under full gravity and CalculiX shells of its surface, as for Fig. 19.
+
+    python examples/fig21_example2_tapered.py [--full] --out results/figures [--no-compare] [--refined]
 """
 from __future__ import annotations
 
 from pathlib import Path
 
 import fig19_example1_gravity as fig19
-from _common import T_QUICK, parse_args
+from _common import (CCX_TIMEOUT, REFINED_SECTIONS, T_QUICK, add_refined_args, describe_refined, parse_args,
+                     plot_refined, refined_path)
 
 NAME = "example2"
 FIGURE = "fig21_example2_tapered.png"
@@ -29,14 +33,25 @@ def compute(t_end: float = T_QUICK, dt_output: float = 0.01, results="results/ex
                          name=NAME, progress=progress)
 
 
+def compute_refined(t_end: float = T_QUICK, dt_output: float = 0.01, results="results/examples",
+                    sections: int = REFINED_SECTIONS, ccx: bool = True, ccx_timeout: float = CCX_TIMEOUT,
+                    progress: bool = False) -> dict:
+    """The refined model of Example 2 under full gravity and CalculiX of its surface (fig19.compute_refined)."""
+    return fig19.compute_refined(t_end, dt_output, results, sections, ccx, ccx_timeout, geometry=GEOMETRY,
+                                 name=NAME, progress=progress)
+
+
 def plot(res: dict, path, compare: dict | None = None) -> Path:
     return fig19.plot(res, path, title="Fig. 21 (Example 2, c1 = 3 m, taper 3 deg): transverse deflection "
                       "of the tip edge points", compare=compare, compare_label="Example 1 (untapered)")
 
 
 def main(argv=None) -> Path:
-    args = parse_args(__doc__, argv, extra=lambda ap: ap.add_argument(
-        "--no-compare", action="store_true", help="do not run and draw Example 1 for comparison"))
+    def extra(ap):
+        ap.add_argument("--no-compare", action="store_true", help="do not run and draw Example 1 for comparison")
+        add_refined_args(ap)
+
+    args = parse_args(__doc__, argv, extra=extra)
     res = compute(args.t_end, results=args.results, progress=args.progress)
     fig19.report(res, "Example 2")
     ref = None
@@ -45,6 +60,14 @@ def main(argv=None) -> Path:
         fig19.report(ref, "Example 1 (comparison)")
     path = plot(res, Path(args.out) / FIGURE, compare=ref)
     print(f"wrote {path}")
+    if args.refined:
+        rr = compute_refined(args.t_end, results=args.results, sections=args.refined_sections,
+                             ccx=not args.no_ccx, ccx_timeout=args.ccx_timeout, progress=args.progress)
+        print(describe_refined("Example 2, refined", rr))
+        p2 = plot_refined(refined_path(FIGURE, args.out), "Fig. 21 (Example 2, tapered) at full gravity: refined "
+                          "ANCF, CalculiX shells and the paper's model (1 section, 6 elements)", rr, res,
+                          "paper's model (paper6, 1 section)")
+        print(f"wrote {p2}")
     return path
 
 

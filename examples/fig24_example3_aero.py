@@ -22,7 +22,11 @@ The lift is about 2 % of the weight, so the curves of the top panel nearly coinc
 
 The default is a quick 0.5 s run; ``--full`` runs the paper's 2 s.
 
-    python examples/fig24_example3_aero.py [--full] --out results/figures
+``--refined`` adds fig24_example3_aero_refined.png: the refined ANCF model (fit, 12 elements per skin, 8
+span sections) of the ``paper`` variant (gravity + C_L = 1.35, C_D = 0.03, both applied suddenly) and
+CalculiX shells of its surface with the same line load as consistent nodal forces (as Fig. 19).
+
+    python examples/fig24_example3_aero.py [--full] --out results/figures [--refined]
 """
 from __future__ import annotations
 
@@ -32,7 +36,9 @@ from pathlib import Path
 import numpy as np
 
 import fig21_example2_tapered as fig21
-from _common import T_QUICK, annotate_stats, describe, example_case, parse_args, pyplot, run, save, static_sag
+from _common import (CCX_TIMEOUT, REFINED_SECTIONS, T_QUICK, add_refined_args, annotate_stats, describe,
+                     describe_refined, example_case, parse_args, plot_refined, pyplot, refined_case, refined_path,
+                     refined_run, run, save, static_sag)
 
 FIGURE = "fig24_example3_aero.png"
 WIND = (3.0, 0.0, 0.0)  # m/s, along the root chord
@@ -104,6 +110,14 @@ def compute(t_end: float = T_QUICK, dt_output: float = 0.01, results="results/ex
             aero[v] = span_distribution(case)
             aero[v]["lift_to_weight"] = float(aero[v]["resultant"][2] / (runs[v]["summary"]["mass"] * G))
     return {"runs": runs, "aero": aero}
+
+
+def compute_refined(t_end: float = T_QUICK, dt_output: float = 0.01, results="results/examples",
+                    sections: int = REFINED_SECTIONS, ccx: bool = True, ccx_timeout: float = CCX_TIMEOUT,
+                    variant: str = "paper", progress: bool = False) -> dict:
+    """The refined model of Example 3 (``variant``) under its full loads and CalculiX of its surface."""
+    return refined_run(refined_case(make_case(variant, t_end, dt_output, results), sections), ccx=ccx,
+                       ccx_timeout=ccx_timeout, progress=progress)
 
 
 STYLE = {"gravity": dict(color="0.35", ls="--", lw=1.2, label="gravity only (Example 2)"),
@@ -194,11 +208,19 @@ def report(res: dict) -> None:
 
 
 def main(argv=None) -> Path:
-    args = parse_args(__doc__, argv)
+    args = parse_args(__doc__, argv, extra=add_refined_args)
     res = compute(args.t_end, results=args.results, progress=args.progress)
     report(res)
     path = plot(res, Path(args.out) / FIGURE)
     print(f"wrote {path}")
+    if args.refined:
+        rr = compute_refined(args.t_end, results=args.results, sections=args.refined_sections,
+                             ccx=not args.no_ccx, ccx_timeout=args.ccx_timeout, progress=args.progress)
+        print(describe_refined("Example 3 (C_L = 1.35, C_D = 0.03), refined", rr))
+        p2 = plot_refined(refined_path(FIGURE, args.out), "Fig. 24 (Example 3: Example 2 + 3 m/s, C_L = 1.35, "
+                          "C_D = 0.03) at full gravity: refined ANCF, CalculiX shells and the paper's model",
+                          rr, res["runs"].get("paper"), "paper's model (paper6, 1 section)")
+        print(f"wrote {p2}")
     return path
 
 

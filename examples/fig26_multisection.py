@@ -12,13 +12,19 @@ far that holds here.
 
 The default is a quick 0.5 s run; ``--full`` runs the paper's 2 s.
 
-    python examples/fig26_multisection.py [--full] --out results/figures [--sections 1 2 4]
+``--refined`` adds fig26_multisection_refined.png: Example 1 under full gravity with the refined ANCF
+models (fit, 12 elements per skin, 8 span sections with CalculiX shells of the surface, as for Fig. 19,
+and 16 sections, ANCF alone) against the paper's 1-section full-order model.
+
+    python examples/fig26_multisection.py [--full] --out results/figures [--sections 1 2 4] [--refined]
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-from _common import T_QUICK, describe, example_case, parse_args, pyplot, run, save
+import fig19_example1_gravity as fig19
+from _common import (add_refined_args, describe, describe_refined, example_case, parse_args, plot_refined,
+                     pyplot, refined_path, T_QUICK, run, save)
 
 FIGURE = "fig26_multisection.png"
 SECTIONS = (1, 2, 4)
@@ -80,12 +86,29 @@ def report(res: dict, point: str = POINT) -> None:
 
 
 def main(argv=None) -> Path:
-    args = parse_args(__doc__, argv, extra=lambda ap: ap.add_argument(
-        "--sections", type=int, nargs="+", default=list(SECTIONS), help="section counts (default 1 2 4)"))
+    def extra(ap):
+        ap.add_argument("--sections", type=int, nargs="+", default=list(SECTIONS), help="section counts (default 1 2 4)")
+        add_refined_args(ap)
+
+    args = parse_args(__doc__, argv, extra=extra)
     res = compute(args.t_end, results=args.results, sections=args.sections, progress=args.progress)
     report(res)
     path = plot(res, Path(args.out) / FIGURE)
     print(f"wrote {path}")
+    if args.refined:
+        ref = fig19.compute_refined(args.t_end, results=args.results, sections=args.refined_sections,
+                                    ccx=not args.no_ccx, ccx_timeout=args.ccx_timeout, progress=args.progress)
+        print(describe_refined("Example 1, refined", ref))
+        fine = 2 * args.refined_sections
+        more = fig19.compute_refined(args.t_end, results=args.results, sections=fine, ccx=False,
+                                     progress=args.progress)
+        print(describe_refined(f"Example 1, refined ({fine} sections, ANCF alone)", more))
+        coarse = res.get((1, False))
+        p2 = plot_refined(refined_path(FIGURE, args.out), "Fig. 26 (Example 1) at full gravity: refined ANCF "
+                          f"({args.refined_sections} and {fine} sections), CalculiX shells and the 1-section "
+                          "full-order model", ref, coarse, "1 section, full order (paper6)",
+                          extra={f"ANCF fit 12 x {fine} sections": more})
+        print(f"wrote {p2}")
     return path
 
 

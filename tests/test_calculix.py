@@ -276,6 +276,9 @@ def test_transient_measures_and_mac():
     assert m["peak"] == pytest.approx(-0.6, rel=1e-2) and m["period"] == pytest.approx(0.8, rel=2e-2)
     one = transient_measures(t[:1001], u[:1001])  # one main peak: period = 2 t_peak
     assert one["period"] == pytest.approx(0.8, rel=2e-2)
+    # the end of the first cycle (u back near 0): a second period estimate, None before it
+    assert m["t_return"] == pytest.approx(0.8, rel=2e-2) and one["t_return"] == pytest.approx(0.8, rel=2e-2)
+    assert transient_measures(t[:601], u[:601])["t_return"] is None
     A = np.random.default_rng(0).normal(size=(50, 3))
     assert np.diag(mac_matrix(A, -2 * A)) == pytest.approx(1.0)
 

@@ -225,6 +225,25 @@ def test_plots_write_small_pngs(example1, example2, example3, results, tmp_path)
         assert p.is_file() and 10_000 < p.stat().st_size < 300_000
 
 
+def test_refined_option_case_and_figure(example1, tmp_path):
+    """--refined: the refined case is the same blade (same mass to 1e-3: the fitted and the paper6
+    sections differ slightly) with the fitted section and its own folder; its figure draws the ANCF
+    history, CalculiX's up to its last increment and the paper's model."""
+    from _common import plot_refined, refined_case, refined_path
+
+    case = example1["case"]
+    rc = refined_case(case, 16)
+    assert rc.geometry.section_model == "fit" and rc.geometry.elements_per_skin == 12
+    assert rc.geometry.sections == 16 and not rc.geometry.reduced_order
+    assert rc.output.dir.endswith("_fit12x16") and rc.output.dir != case.output.dir
+    assert rc.geometry.chord == case.geometry.chord and rc.loads == case.loads
+    t = example1["t"]
+    fake = {"case": rc, "t": t, "u": example1["u"], "ccx_t_reached": float(t[len(t) // 2]),
+            "ccx": {n: (t[: len(t) // 2], 1.1 * example1["u"][n][: len(t) // 2]) for n in ("tip_le", "tip_te")}}
+    p = plot_refined(refined_path("fig19_example1_gravity.png", tmp_path), "test", fake, example1, "paper6")
+    assert p.name == "fig19_example1_gravity_refined.png" and 10_000 < p.stat().st_size < 300_000
+
+
 def test_builtin_polar_is_the_data_file_with_a_viterna_extension():
     """Inside the table: the CSV rows (XFOIL, Re = 5e5). Above 17.25 deg: Viterna-Corrigan, continuous
     at the last row, C_L -> 0 and C_D -> C_D,max = 2.01 at 90 deg. A user's CSV is not extended."""

@@ -61,6 +61,8 @@ class CrosscheckOptions:
     dynamic_level : load factor of the suddenly applied loads of the dynamic comparison (gravity,
         point, edge forces and the air density scaled by it; default 1)
     threads : OMP_NUM_THREADS for ccx
+    ccx_timeout : wall-clock limit of each ccx run, s (default none): ccx is stopped there and what its
+        ``.dat`` holds so far is read (the last converged increments of a dynamic run)
     executable : the ccx program (default $CCX or ``ccx`` on PATH)
     run_ccx : False writes the decks only
     ancf_tolerance : residual tolerance of the ANCF nonlinear static runs (default
@@ -78,6 +80,7 @@ class CrosscheckOptions:
     dt: float | None = None
     dynamic_level: float = 1.0
     threads: int = 2
+    ccx_timeout: float | None = None
     executable: str | None = None
     run_ccx: bool = True
     ancf_tolerance: float | None = None
@@ -99,7 +102,7 @@ class CrosscheckOptions:
         if self.n_modes is not None:
             check_int("crosscheck.n_modes", self.n_modes, 1, 1000)
         check_positive("crosscheck.dynamic_level", self.dynamic_level)
-        for name in ("t_end", "dt", "ancf_tolerance"):
+        for name in ("t_end", "dt", "ancf_tolerance", "ccx_timeout"):
             if getattr(self, name) is not None:
                 check_positive(f"crosscheck.{name}", getattr(self, name))
         check_int("crosscheck.threads", self.threads, 1, 1024)
@@ -121,11 +124,14 @@ def transient_measures(t, u) -> dict:
     ``peak``: the value of largest magnitude; ``period``: from the main peaks (local maxima of |u| above
     90 % of the largest): their mean spacing when there are two or more, else twice the time of the
     first (the response to a suddenly applied load starts at rest, u ~ u_s (1 - cos w t)).
+    ``t_return``: the time of the first local minimum of |u| after the first main peak that comes back
+    below 30 % of it (the end of the first cycle: a second estimate of the period from a record that
+    holds one main peak; None when the record ends before it).
     """
     t = np.asarray(t, dtype=float)
     u = np.asarray(u, dtype=float)
     if t.size < 3:
-        return {"peak": None, "t_peak": None, "period": None, "final": None}
+        return {"peak": None, "t_peak": None, "period": None, "final": None, "t_return": None}
     a = np.abs(u)
     k = int(np.argmax(a))
     inner = np.nonzero((a[1:-1] >= a[:-2]) & (a[1:-1] > a[2:]) & (a[1:-1] >= 0.9 * a[k]))[0] + 1
@@ -135,8 +141,14 @@ def transient_measures(t, u) -> dict:
         period = float(np.mean(np.diff(t[inner])))
     elif len(inner) == 1:
         period = float(2.0 * (t[inner[0]] - t[0]))
+    t_return = None
+    if peaks:
+        i1 = int(peaks[0])
+        ret = np.nonzero((a[i1 + 1:-1] <= a[i1:-2]) & (a[i1 + 1:-1] < a[i1 + 2:]) & (a[i1 + 1:-1] < 0.3 * a[i1]))[0]
+        if len(ret):
+            t_return = float(t[i1 + 1 + ret[0]] - t[0])
     return {"peak": float(u[k]), "t_peak": float(t[k]), "period": period, "final": float(u[-1]),
-            "main_peaks": [float(t[i]) for i in peaks]}
+            "main_peaks": [float(t[i]) for i in peaks], "t_return": t_return}
 
 
 def mac_matrix(A, B) -> np.ndarray:
@@ -282,9 +294,11 @@ def run_crosscheck(case, options: CrosscheckOptions | None = None, *, progress: 
     ccx, runs = {}, {}
     for a, deck in decks.items():
         try:
-            runs[a] = cx.run_ccx(deck, executable=exe, threads=options.threads, check=False)
-        except Exception as exc:  # noqa: BLE001 - report and go on with the other decks
-            runs[a] = {"returncode": None, "error": str(exc), "wall_s": 0.0}
+            runs[a] = cx.run_ccx(deck, executable=exe, threads=options.threads, check=False,
+                                 timeout=options.ccx_timeout)
+        except Exception as exc:  # noqa: BLE001 - report and go on with the other decks (a timeout too)
+            runs[a] = {"returncode": None, "error": str(exc),
+                       "wall_s": float(options.ccx_timeout or 0.0) if "timed out" in str(exc) else 0.0}
         ccx[a] = read_ccx_results(a, deck, smesh, options.levels)
         log.info("ccx %s: %s (%.1f s)", a, runs[a].get("error") or "ok", runs[a].get("wall_s", 0.0))
     summary["ccx_runs"] = runs
@@ -324,6 +338,11 @@ def run_crosscheck(case, options: CrosscheckOptions | None = None, *, progress: 
             anc["dynamic"] = run_transient(dyn_case, progress=progress, model=dyn_model)
         except Exception as exc:  # noqa: BLE001 - SolverError: results so far are written
             anc["dynamic"] = {"status": "failed", "message": str(exc), "output_dir": str(adir / "transient")}
+            done = adir / "transient" / "summary.json"
+            if done.is_file():  # where the integrator stopped
+                import json
+
+                anc["dynamic"]["t_reached"] = json.loads(done.read_text()).get("t_reached")
 
     summary["tables"] = compare(case, model, smesh, sloads, anc, ccx, options, out)
     summary["ancf_status"] = {k: (v["status"] if isinstance(v, dict) else [x["status"] for x in v])
@@ -542,14 +561,19 @@ def format_tables(summary: dict) -> str:
         d = t["dynamic"]
         L += ["## Transient (loads applied suddenly)", "",
               "| point | ANCF peak u_z (m) | CalculiX peak u_z (m) | diff | ANCF t_peak (s) | CalculiX t_peak (s) "
-              "| ANCF period (s) | CalculiX period (s) |", "|---|---|---|---|---|---|---|---|"]
+              "| ANCF period (s) | CalculiX period (s) | ANCF t_return (s) | CalculiX t_return (s) |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
         for r in d["rows"]:
             a, c = r["ancf"], r["calculix"]
             L.append(f"| {r['point']} | {_f(a.get('peak'), '{:.5g}')} | {_f(c.get('peak'), '{:.5g}')} | "
                      f"{_f(r['diff_peak_pct'], '{:+.2f} %')} | {_f(a.get('t_peak'), '{:.4g}')} | "
                      f"{_f(c.get('t_peak'), '{:.4g}')} | {_f(a.get('period'), '{:.4g}')} | "
-                     f"{_f(c.get('period'), '{:.4g}')} |")
-        L.append("")
+                     f"{_f(c.get('period'), '{:.4g}')} | {_f(a.get('t_return'), '{:.4g}')} | "
+                     f"{_f(c.get('t_return'), '{:.4g}')} |")
+        L += ["", "period: the spacing of the main peaks, or twice the time of the one main peak; t_return: the "
+              "first return of |u| below 30 % of the first peak (the end of the first cycle). CalculiX "
+              f"reached t = {_f(max((r.get('calculix_t_reached') or 0.0) for r in d['rows']), '{:.4g}')} s, "
+              f"ANCF t = {_f(d.get('ancf_t_reached'), '{:.4g}')} s ({d.get('ancf_status')}).", ""]
     if summary.get("message"):
         L += [f"Note: {summary['message']}", ""]
     return "\n".join(L)
