@@ -25,7 +25,6 @@ Usage::
 # no "from __future__ import annotations": Taichi reads the kernel argument annotations as types
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -128,6 +127,7 @@ def main(argv=None) -> int:
     from ancf_taichi.geometry import build_mesh
     from ancf_taichi.model import Model
     from ancf_taichi.solvers.linalg import limit_blas_threads
+    from ancf_taichi.io.results import write_json
     from run import blade_case, machine_info
 
     limit_blas_threads()
@@ -189,15 +189,10 @@ def main(argv=None) -> int:
                 else:
                     cells.append(f"{(r.get('skipped') or r.get('error'))[:37]:>37}")
             lines.append(f"{label:>10} {e['n']:6d} {mname:>2} | " + " | ".join(cells))
-    text = "\n".join(lines)
-    print(text)
-    results["table"] = text
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(results, indent=1, default=float) + "\n")
-    tmp.replace(out)
-    print(f"results written to {out}")
+    results["table"] = "\n".join(lines)
+    print(results["table"])
+    write_json(args.out, results)  # atomic; makes the folder
+    print(f"results written to {args.out}")
     return 0
 
 

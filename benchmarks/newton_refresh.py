@@ -19,7 +19,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -51,6 +50,7 @@ def main(argv=None) -> int:
     from ancf_taichi.geometry import build_mesh
     from ancf_taichi.model import Model
     from ancf_taichi.solvers.hht import HHTAlpha
+    from ancf_taichi.io.results import write_json
     from run import blade_case, machine_info
 
     case = blade_case({"sections": args.sections})
@@ -94,15 +94,10 @@ def main(argv=None) -> int:
             f"{r['tangent_evaluations']:8d} {r['factorisations']:6d} {r['force_evaluations']:7d} | "
             f"{r['wall_s']:7.2f} {r['cpu_s']:7.2f} {ref['wall_s'] / r['wall_s']:5.2f} | {r['tip_mid_uz']:10.6f} "
             f"{r['tip_mid_uz'] - ref['tip_mid_uz']:8.1e}")
-    text = "\n".join(lines)
-    print(text)
-    results["table"] = text
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(results, indent=1, default=float) + "\n")
-    tmp.replace(out)
-    print(f"results written to {out}")
+    results["table"] = "\n".join(lines)
+    print(results["table"])
+    write_json(args.out, results)  # atomic; makes the folder
+    print(f"results written to {args.out}")
     return 0
 
 
