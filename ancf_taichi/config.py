@@ -63,6 +63,7 @@ class GeometryConfig:
     skins: str = "joined"
     trailing_edge: str = "closed"
     reduced_order: bool = False
+    root_clamp: str = "full"  # "full": r, r_x, r_y held (the paper's); "rotation": Kirchhoff clamp
     # plate
     length: float = 1.0
     width: float = 1.0
@@ -109,6 +110,9 @@ class GeometryConfig:
             check_int("geometry.nx", self.nx, 1, 100000)
             check_int("geometry.ny", self.ny, 1, 100000)
             check_choice("geometry.clamp", self.clamp, PLATE_EDGES + ("none",))
+        from .geometry.constraints import ROOT_CLAMPS
+
+        check_choice("geometry.root_clamp", self.root_clamp, ROOT_CLAMPS)
         if not isinstance(self.reduced_order, bool):
             raise InputError(f"geometry.reduced_order = {self.reduced_order!r} must be true or false")
 

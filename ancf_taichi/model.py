@@ -68,6 +68,10 @@ class Model:
         Points per direction of the elastic-force rule (4 or 5; 2 .. 10 accepted).
     reduced_order : bool
         Hold the in-plane gradient components (paper Sec. 7), see geometry/constraints.py.
+    root_clamp : str
+        ``"full"`` (default, the paper's: all 9 coordinates of a clamped node held) or ``"rotation"``
+        (r, the along-edge gradient and the normal part of the cross-edge gradient held; the membrane
+        strains at the clamp stay free), see geometry/constraints.py and docs/span_convergence.md.
     mass_gauss : int
         Points per direction of the mass and gravity rule (default 6).
     tangent : str
@@ -87,7 +91,7 @@ class Model:
     """
 
     def __init__(self, mesh, material, loads=None, gauss: int = 4, reduced_order: bool = False, *,
-                 mass_gauss: int = 6, tangent: str = "forward"):
+                 mass_gauss: int = 6, tangent: str = "forward", root_clamp: str = "full"):
         from .runtime import init_taichi, taichi_settings
 
         if taichi_settings() is None:
@@ -100,7 +104,7 @@ class Model:
         self.loads_config = loads
         self.tangent_scheme = check_choice("tangent", tangent, ("forward", "central"))
         self.gauss = check_int("gauss", gauss, 2, 10)
-        self.constraints = build_constraints(mesh, reduced_order=reduced_order)
+        self.constraints = build_constraints(mesh, reduced_order=reduced_order, root_clamp=root_clamp)
         self.B = self.constraints.B
         self.BT = self.B.T.tocsr()
         self.n = self.constraints.n_free

@@ -93,3 +93,67 @@ def test_joined_section_moves_as_one_curve():
     q = c.expand(q_free).reshape(mesh.n_nodes, 9)
     assert q[lo[-1, -1], 2] == pytest.approx(mesh.nodes[lo[-1, -1], 2] + 0.1)
     assert q[up[-1, -1], 2] == mesh.nodes[up[-1, -1], 2]  # TE untouched
+
+
+# -- the rotation clamp (root_clamp = "rotation", docs/span_convergence.md) -----------------------------
+@pytest.mark.parametrize("name", list(MESHES))
+def test_rotation_clamp_holds_position_along_gradient_and_normal_slope(name):
+    """For any q_free: the clamped nodes keep r and the along-edge gradient at the reference, the
+    cross-edge gradient moves only in the surface's tangent plane there (n . r_c = 0), every tie still
+    holds; B has full column rank, the reference is reproduced, and restrict inverts expand. Each clamped
+    node frees two directions (one where two skins meet at a sharp trailing edge)."""
+    from ancf_taichi.geometry.constraints import cross_edge_gradients
+
+    mesh = MESHES[name]
+    full = build_constraints(mesh)
+    c = build_constraints(mesh, root_clamp="rotation")
+    cross = cross_edge_gradients(mesh)
+    assert set(cross) == set(int(n) for n in mesh.clamped)
+    rng = np.random.default_rng(3)
+    qf = rng.standard_normal(c.n_free)
+    q = c.expand(qf).reshape(-1, 9)
+    X = mesh.nodes
+    for nd, off in cross.items():
+        along = 3 if off == 6 else 6
+        held = [0, 1, 2, along, along + 1, along + 2]
+        np.testing.assert_allclose(q[nd, held], X[nd, held], atol=1e-12)
+        n = np.cross(X[nd, 3:6], X[nd, 6:9])
+        assert abs(q[nd, off:off + 3] @ n) < 1e-10 * np.linalg.norm(n) * np.linalg.norm(q[nd, off:off + 3])
+    for tie in mesh.ties:
+        for comp in tie.components:
+            assert q[tie.node, comp] == pytest.approx(tie.factor * q[tie.master, comp], abs=1e-12)
+    assert np.linalg.matrix_rank(c.B.toarray()) == c.n_free
+    np.testing.assert_allclose(c.restrict(c.expand(qf)), qf, atol=1e-10)
+    np.testing.assert_allclose(c.expand(c.restrict(X.reshape(-1))), X.reshape(-1), atol=1e-12)
+    assert full.n_free < c.n_free <= full.n_free + 2 * len(cross)
+
+
+def test_rotation_clamp_removes_the_root_stiffening_against_calculix():
+    """Example 1 (fit 12 x 8 sections), linear tip deflection under gravity against CalculiX's converged
+    shell model (C2, 6912 S8R: tip_mid u_z = -1.958 m, docs/validation.md): the paper's full clamp is
+    5 % stiff at this mesh (the held r_y forces the span-wise membrane strain to zero at the root);
+    the rotation clamp is within 1.5 %."""
+    import dataclasses
+
+    from ancf_taichi.config import default_case
+    from ancf_taichi.geometry import build_mesh
+    from ancf_taichi.model import Model
+    from ancf_taichi.solvers.linalg import SPDFactor
+
+    case = default_case()
+    mesh = build_mesh(dataclasses.replace(case.geometry, sections=8, section_model="fit", elements_per_skin=12))
+    tip = {}
+    for clamp in ("full", "rotation"):
+        m = Model(mesh, case.material, case.loads, root_clamp=clamp)
+        dq = SPDFactor(m.stiffness(m.q0)).solve(m.external_force(m.q0))
+        tip[clamp] = float(m.displacement("tip_mid", m.q0 + dq)[2])
+    calculix_c2 = -1.958
+    assert tip["full"] / calculix_c2 - 1.0 == pytest.approx(-0.052, abs=0.01)
+    assert abs(tip["rotation"] / calculix_c2 - 1.0) < 0.015
+
+
+def test_root_clamp_is_checked():
+    from ancf_taichi.errors import InputError
+
+    with pytest.raises(InputError, match="geometry.root_clamp"):
+        GeometryConfig(root_clamp="pinned")

@@ -30,7 +30,7 @@ def build_model(case):
     t1 = time.perf_counter()
     mesh = build_mesh(case.geometry)
     model = Model(mesh, case.material, case.loads, gauss=case.solver.gauss,
-                  reduced_order=case.geometry.reduced_order)
+                  reduced_order=case.geometry.reduced_order, root_clamp=case.geometry.root_clamp)
     if case.loads.aero is not None:
         from ..loads.aero import AerodynamicLoad
 

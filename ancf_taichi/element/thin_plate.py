@@ -545,11 +545,17 @@ class TangentAssembler:
         cols = np.tile(element_dofs, (1, N_COORD)).reshape(-1)
         weight = None
         n = n_dofs
+        self.general_B = None
+        if B is not None and np.diff(B.tocsr().indptr).max(initial=0) > 1:
+            # rows with several entries (the rotation clamp's combinations): assemble the full matrix,
+            # then B^T K B
+            self.general_B = B.tocsr()
+            self._full = TangentAssembler(element_dofs, n_dofs, None)
+            self.shape = (B.shape[1], B.shape[1])
+            return
         if B is not None:
             B = B.tocsr()
             counts = np.diff(B.indptr)
-            if counts.max(initial=0) > 1:
-                raise ValueError("TangentAssembler needs a B with at most one entry per row")
             col_of = np.full(n_dofs, -1, dtype=np.int64)
             fac_of = np.zeros(n_dofs)
             has = counts == 1
@@ -574,6 +580,10 @@ class TangentAssembler:
 
     def assemble(self, Ke: np.ndarray, symmetrise: bool = True):
         import scipy.sparse as sp
+
+        if self.general_B is not None:
+            K = self._full.assemble(Ke, symmetrise)
+            return (self.general_B.T @ K @ self.general_B).tocsr()
 
         if symmetrise:
             Ke = 0.5 * (Ke + np.swapaxes(Ke, 1, 2))

@@ -1,7 +1,10 @@
 """Constraints as one constant matrix: q = B q_free + q_fixed (paper Sec. 3: connectivity B1 and
 boundary conditions B2 in one).
 
-* clamped nodes: all 9 coordinates held at the reference values;
+* clamped nodes: all 9 coordinates held at the reference values (``root_clamp = "full"``, the paper's
+  clamp), or r, the gradient along the clamped edge and the normal component of the gradient across it
+  (``root_clamp = "rotation"``, the Kirchhoff clamp: the membrane strains at the edge stay free; the
+  full clamp forces them to zero and stiffens the edge element, docs/span_convergence.md);
 * ties (skin junctions): ``q[9 n + c] = factor * q[9 m + c]``, the slave row of B copies the master's;
 * fixed components (reduced-order model, paper Sec. 7): single coordinates held at the reference.
 
@@ -9,7 +12,7 @@ Since B is constant, the reduced mass matrix B^T M B stays constant.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -18,6 +21,7 @@ from .mesh import Mesh
 
 # components of the in-plane gradients dr1/dx, dr2/dx, dr1/dy, dr2/dy in the 9-vector [r, r_x, r_y]
 REDUCED_ORDER_COMPONENTS = (3, 4, 6, 7)
+ROOT_CLAMPS = ("full", "rotation")
 
 
 @dataclass(frozen=True)
@@ -25,12 +29,15 @@ class Constraints:
     """q = B q_free + q_fixed.
 
     B : (n_dofs, n_free) sparse CSR with entries 0/±factor; q_fixed : (n_dofs,) reference values at the
-    fixed coordinates, zero elsewhere; free_dofs : (n_free,) the full index that each free coordinate is.
+    fixed coordinates, zero elsewhere; free_dofs : (n_free,) the full index that each free coordinate is
+    (-1 for a combination of coordinates: the rotation clamp's in-plane directions of a cross-edge
+    gradient, where rows of B hold two or three entries and ``restrict`` solves B^T B q = B^T q_full).
     """
 
     B: sp.csr_matrix
     q_fixed: np.ndarray
     free_dofs: np.ndarray
+    _normal: object = field(default=None, repr=False, compare=False)  # factor of B^T B (general B)
 
     @property
     def n_free(self) -> int:
@@ -45,7 +52,9 @@ class Constraints:
 
     def restrict(self, q: np.ndarray) -> np.ndarray:
         """The free coordinates of a full vector that satisfies the constraints."""
-        return np.asarray(q)[self.free_dofs]
+        if self._normal is None:
+            return np.asarray(q)[self.free_dofs]
+        return self._normal.solve(self.B.T @ (np.asarray(q, dtype=float) - self.q_fixed))
 
     def reduce_vector(self, f: np.ndarray) -> np.ndarray:
         return self.B.T @ f
@@ -54,13 +63,37 @@ class Constraints:
         return (self.B.T @ K @ self.B).tocsr()
 
 
-def build_constraints(mesh: Mesh, reduced_order: bool = False) -> Constraints:
+def cross_edge_gradients(mesh: Mesh) -> dict:
+    """Clamped node -> offset (3: r_x, 6: r_y) of its gradient across the clamped edge, from the elements
+    with two nodes on the clamp: element sides 0-1 and 2-3 run along x (r_y crosses them), 1-2 and 3-0
+    along y (r_x crosses them)."""
+    root = set(int(nd) for nd in np.asarray(mesh.clamped, dtype=np.int64))
+    cross = {}
+    for el in np.asarray(mesh.elements):
+        on = [k for k in range(4) if int(el[k]) in root]
+        if len(on) != 2:
+            continue
+        c = 6 if tuple(sorted(on)) in ((0, 1), (2, 3)) else 3
+        for k in on:
+            cross[int(el[k])] = c
+    return cross
+
+
+def build_constraints(mesh: Mesh, reduced_order: bool = False, root_clamp: str = "full") -> Constraints:
+    if root_clamp not in ROOT_CLAMPS:
+        from ..errors import InputError
+
+        raise InputError(f"geometry.root_clamp = {root_clamp!r} is not one of {list(ROOT_CLAMPS)}")
     n = mesh.n_dofs
     e0 = mesh.nodes.reshape(-1)
     status = np.full(n, -1, dtype=np.int64)  # -1 free, -2 fixed, >=0 tied to that full index
     factor = np.ones(n)
+    cross = cross_edge_gradients(mesh) if root_clamp == "rotation" else {}
     for node in np.asarray(mesh.clamped, dtype=np.int64):
         status[9 * node: 9 * node + 9] = -2
+        c = cross.get(int(node))
+        if c is not None:
+            status[9 * node + c: 9 * node + c + 3] = -1  # held below by n . r_c = 0 only
     for node, comp in np.asarray(mesh.fixed_components, dtype=np.int64).reshape(-1, 2):
         status[9 * node + comp] = -2
     if reduced_order:
@@ -97,4 +130,68 @@ def build_constraints(mesh: Mesh, reduced_order: bool = False) -> Constraints:
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, free.size)
     )
     q_fixed = np.where(status == -2, e0, 0.0)
-    return Constraints(B=B, q_fixed=q_fixed, free_dofs=free)
+    if not cross:
+        return Constraints(B=B, q_fixed=q_fixed, free_dofs=free)
+    return _hold_normal_components(mesh, B, q_fixed, free, cross)
+
+
+def _hold_normal_components(mesh: Mesh, B1, q_fixed, free, cross) -> Constraints:
+    """B = B1 Z: Z spans the free coordinates of B1 that satisfy n . r_c = 0 at every clamped node (n the
+    reference unit normal there, r_c its cross-edge gradient; n . R_c = 0 holds in the reference, so the
+    condition is homogeneous). Each group of coupled columns (one node's three gradient components, and
+    those of the nodes tied to it: both skins at a sharp trailing edge) gets an orthonormal null-space
+    basis from the SVD of its conditions."""
+    import scipy.sparse.linalg as spla
+
+    B1 = B1.tocsr()
+    n_free = B1.shape[1]
+    rows = []  # one condition per clamped node: {column: coefficient}
+    for nd, c in cross.items():
+        X = mesh.nodes[nd]
+        normal = np.cross(X[3:6], X[6:9])
+        normal /= np.linalg.norm(normal)
+        row: dict = {}
+        for comp in range(3):
+            r = B1.getrow(9 * nd + c + comp)
+            for j, v in zip(r.indices, r.data):
+                row[int(j)] = row.get(int(j), 0.0) + normal[comp] * v
+        row = {j: v for j, v in row.items() if abs(v) > 1e-14}
+        if row:
+            rows.append(row)
+    # groups of columns coupled through the conditions (union-find)
+    parent = {}
+
+    def find(j):
+        while parent.setdefault(j, j) != j:
+            parent[j] = parent[parent[j]]
+            j = parent[j]
+        return j
+
+    for row in rows:
+        cols = list(row)
+        for j in cols:  # every column of a condition joins a group (a one-column condition fixes it)
+            parent[find(j)] = find(cols[0])
+    groups: dict = {}
+    for j in parent:
+        groups.setdefault(find(j), set()).add(j)
+    touched = set(parent)
+    keep = np.array([j for j in range(n_free) if j not in touched], dtype=np.int64)
+    ri, ci, vals = list(keep), list(range(keep.size)), [1.0] * keep.size
+    col = keep.size
+    for grp in groups.values():
+        grp = sorted(grp)
+        C = np.array([[row.get(j, 0.0) for j in grp] for row in rows if any(j in row for j in grp)])
+        _, sv, vt = np.linalg.svd(C)
+        rank = int((sv > 1e-10 * sv[0]).sum())
+        for z in vt[rank:]:
+            for i, j in enumerate(grp):
+                if abs(z[i]) > 1e-15:
+                    ri.append(j)
+                    ci.append(col)
+                    vals.append(z[i])
+            col += 1
+    Z = sp.csr_matrix((vals, (ri, ci)), shape=(n_free, col))
+    B = (B1 @ Z).tocsr()
+    free_new = np.concatenate([free[keep], np.full(col - keep.size, -1, dtype=np.int64)])
+    normal_eq = spla.splu((B.T @ B).tocsc())
+    return Constraints(B=B, q_fixed=q_fixed, free_dofs=free_new, _normal=normal_eq)
