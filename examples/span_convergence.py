@@ -47,7 +47,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 E, NU, RHO, T, G = 1.0e9, 0.4, 1200.0, 0.015, 9.81
@@ -155,86 +154,34 @@ def tube(n_span, n_around=32, a_semi=1.0, b_semi=0.12, twist=0.0):
 def clamp_matrix(mesh, variant="full"):
     """B (n_dofs, n) of q_full = B q + q_fixed for a root clamp variant (CLAMP_TEXT). The mesh's clamped
     nodes keep r and the along-edge gradient held; of the cross-edge gradient the variant holds all
-    ("full", the package's build_constraints), the normal component ("rotation"), the normal and the
-    strain-carrying components named in CLAMP_TEXT ("axial", "shear") or nothing ("free"). At a node
-    shared by two skins (tied coordinates) the conditions of both skins apply (sharp TE: the rotation
-    clamp leaves only the direction along the TE line free)."""
-    from ancf_taichi.geometry.constraints import build_constraints
+    ("full", the package's default clamp), the normal component ("rotation", the package's
+    root_clamp = "rotation"), the normal and the strain-carrying components named in CLAMP_TEXT
+    ("axial", "shear") or nothing ("free"). At a node shared by two skins (tied coordinates) the
+    conditions of both skins apply (sharp TE: the rotation clamp leaves only the direction along the TE
+    line free). The conditions are imposed by the package's ``impose_conditions``."""
+    from ancf_taichi.geometry.constraints import (build_constraints, cross_edge_gradients, impose_conditions,
+                                                  normal_slope_conditions)
 
-    if variant == "full":
-        return build_constraints(mesh).B.tocsr()
     if variant not in CLAMPS:
         raise ValueError(f"clamp {variant!r}: one of {CLAMPS}")
-    root = set(int(n) for n in mesh.clamped)
-    cross, held = {}, {}
-    for el in mesh.elements:
-        on = [k for k in range(4) if int(el[k]) in root]
-        if len(on) != 2:
-            continue
-        edge = tuple(sorted(on))
-        c = 6 if edge in ((0, 1), (2, 3)) else 3  # cross-edge gradient: r_y for x-edges, r_x for y-edges
-        for k in on:
-            nd = int(el[k])
-            X = mesh.nodes[nd]
-            along, across = (X[3:6], X[6:9]) if c == 6 else (X[6:9], X[3:6])
-            n = np.cross(along, across)
-            n /= np.linalg.norm(n)
-            rows = [n]
-            if variant == "axial":
-                rows.append(along / np.linalg.norm(along))  # shear strain R_along . du_across held
-            elif variant == "shear":
-                rows.append(across / np.linalg.norm(across))  # axial strain R_across . du_across held
-            cross[nd] = c
-            held.setdefault(nd, []).extend(rows)
-    fixed = [(nd, comp) for nd in sorted(root) for comp in range(9) if not cross[nd] <= comp < cross[nd] + 3]
+    if variant in ("full", "rotation"):
+        return build_constraints(mesh, root_clamp=variant).B.tocsr()
+    cross = cross_edge_gradients(mesh)
+    root = sorted(int(n) for n in mesh.clamped)
+    fixed = [(nd, comp) for nd in root for comp in range(9) if not cross[nd] <= comp < cross[nd] + 3]
     fc = np.concatenate([np.asarray(mesh.fixed_components, dtype=np.int64).reshape(-1, 2),
                          np.asarray(fixed, dtype=np.int64).reshape(-1, 2)])
-    B1 = build_constraints(dataclasses.replace(mesh, clamped=np.zeros(0, np.int64), fixed_components=fc)).B.tocsr()
+    free = build_constraints(dataclasses.replace(mesh, clamped=np.zeros(0, np.int64), fixed_components=fc))
     if variant == "free":
-        return B1
-    # homogeneous conditions v . du_cross = 0, written on the free coordinates of B1 (ties resolved)
-    n_free = B1.shape[1]
-    cons = []
-    for nd, vs in held.items():
-        for v in vs:
-            row = np.zeros(n_free)
-            for comp in range(3):
-                r = B1.getrow(9 * nd + cross[nd] + comp)
-                row[r.indices] += v[comp] * r.data
-            cons.append(row)
-    C = np.array(cons)
-    cols = np.nonzero(np.abs(C).sum(axis=0))[0]
-    keep = np.setdiff1d(np.arange(n_free), cols)
-    # null space group by group (each root node's 3 free cross-gradient coordinates, tied nodes together)
-    blocks, seen = [], set()
-    for c0 in cols:
-        if c0 in seen:
-            continue
-        grp = {int(c0)}
-        while True:
-            rows_ = np.nonzero(np.abs(C[:, sorted(grp)]).sum(axis=1))[0]
-            new = set(np.nonzero(np.abs(C[rows_]).sum(axis=0))[0].tolist())
-            if new <= grp:
-                break
-            grp |= new
-        grp = sorted(grp)
-        seen |= set(grp)
-        rows_ = np.nonzero(np.abs(C[:, grp]).sum(axis=1))[0]
-        _, s, vt = np.linalg.svd(C[np.ix_(rows_, grp)])
-        rank = int((s > 1e-10 * s[0]).sum())
-        blocks.append((grp, vt[rank:].T))
-    ri, ci, vals = list(keep), list(range(keep.size)), [1.0] * keep.size
-    col = keep.size
-    for grp, Tn in blocks:
-        for j in range(Tn.shape[1]):
-            for i, g in enumerate(grp):
-                if abs(Tn[i, j]) > 0:
-                    ri.append(g)
-                    ci.append(col)
-                    vals.append(Tn[i, j])
-            col += 1
-    Z = sp.csr_matrix((vals, (ri, ci)), shape=(n_free, col))
-    return (B1 @ Z).tocsr()
+        return free.B.tocsr()
+    conditions = normal_slope_conditions(mesh, cross)
+    for nd, c in cross.items():  # v . r_c = 0 for the strain-carrying direction the variant also holds
+        X = mesh.nodes[nd]
+        along, across = (X[3:6], X[6:9]) if c == 6 else (X[6:9], X[3:6])
+        v = along if variant == "axial" else across  # axial: shear R_along . du_across held; shear: axial
+        v = v / np.linalg.norm(v)
+        conditions.append({9 * nd + c + comp: float(v[comp]) for comp in range(3)})
+    return impose_conditions(free, conditions).B.tocsr()
 
 
 # ----------------------------------------------------------------------------------------------- analysis

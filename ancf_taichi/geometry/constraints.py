@@ -130,31 +130,46 @@ def build_constraints(mesh: Mesh, reduced_order: bool = False, root_clamp: str =
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, free.size)
     )
     q_fixed = np.where(status == -2, e0, 0.0)
+    base = Constraints(B=B, q_fixed=q_fixed, free_dofs=free)
     if not cross:
-        return Constraints(B=B, q_fixed=q_fixed, free_dofs=free)
-    return _hold_normal_components(mesh, B, q_fixed, free, cross)
+        return base
+    return impose_conditions(base, normal_slope_conditions(mesh, cross))
 
 
-def _hold_normal_components(mesh: Mesh, B1, q_fixed, free, cross) -> Constraints:
-    """B = B1 Z: Z spans the free coordinates of B1 that satisfy n . r_c = 0 at every clamped node (n the
-    reference unit normal there, r_c its cross-edge gradient; n . R_c = 0 holds in the reference, so the
-    condition is homogeneous). Each group of coupled columns (one node's three gradient components, and
-    those of the nodes tied to it: both skins at a sharp trailing edge) gets an orthonormal null-space
-    basis from the SVD of its conditions."""
-    import scipy.sparse.linalg as spla
-
-    B1 = B1.tocsr()
-    n_free = B1.shape[1]
-    rows = []  # one condition per clamped node: {column: coefficient}
+def normal_slope_conditions(mesh: Mesh, cross: dict) -> list:
+    """The rotation clamp's conditions n . r_c = 0, one per clamped node (n the reference unit normal
+    there, r_c its cross-edge gradient, ``cross`` from ``cross_edge_gradients``; n . R_c = 0 holds in
+    the reference), each a dict {full index: coefficient} for ``impose_conditions``."""
+    out = []
     for nd, c in cross.items():
         X = mesh.nodes[nd]
         normal = np.cross(X[3:6], X[6:9])
         normal /= np.linalg.norm(normal)
+        out.append({9 * nd + c + comp: float(normal[comp]) for comp in range(3)})
+    return out
+
+
+def impose_conditions(c: Constraints, conditions) -> Constraints:
+    """The constraints with the homogeneous linear conditions sum_i a_i q[i] = 0 added, each a dict
+    {full index i: a_i} (the reference configuration must satisfy them).
+
+    B = B1 Z: Z spans the free coordinates of B1 that satisfy them. Each group of columns coupled by the
+    conditions (one node's gradient components, and those of the nodes tied to it: both skins at a sharp
+    trailing edge) gets an orthonormal null-space basis from the SVD of its conditions; the other columns
+    stay as they are. Rows of the new B may hold several entries, so ``restrict`` solves
+    B^T B q = B^T (q_full - q_fixed).
+    """
+    import scipy.sparse.linalg as spla
+
+    B1 = c.B.tocsr()
+    n_free = B1.shape[1]
+    rows = []  # the conditions on the columns of B1: {column: coefficient}
+    for cond in conditions:
         row: dict = {}
-        for comp in range(3):
-            r = B1.getrow(9 * nd + c + comp)
+        for i, a in cond.items():
+            r = B1.getrow(i)
             for j, v in zip(r.indices, r.data):
-                row[int(j)] = row.get(int(j), 0.0) + normal[comp] * v
+                row[int(j)] = row.get(int(j), 0.0) + a * v
         row = {j: v for j, v in row.items() if abs(v) > 1e-14}
         if row:
             rows.append(row)
@@ -192,6 +207,5 @@ def _hold_normal_components(mesh: Mesh, B1, q_fixed, free, cross) -> Constraints
             col += 1
     Z = sp.csr_matrix((vals, (ri, ci)), shape=(n_free, col))
     B = (B1 @ Z).tocsr()
-    free_new = np.concatenate([free[keep], np.full(col - keep.size, -1, dtype=np.int64)])
-    normal_eq = spla.splu((B.T @ B).tocsc())
-    return Constraints(B=B, q_fixed=q_fixed, free_dofs=free_new, _normal=normal_eq)
+    free_new = np.concatenate([np.asarray(c.free_dofs)[keep], np.full(col - keep.size, -1, dtype=np.int64)])
+    return Constraints(B=B, q_fixed=c.q_fixed, free_dofs=free_new, _normal=spla.splu((B.T @ B).tocsc()))
