@@ -124,11 +124,9 @@ def main(argv=None) -> int:
     from ancf_taichi.runtime import init_taichi
 
     ti = init_taichi("cpu", "f64")
-    from ancf_taichi.geometry import build_mesh
-    from ancf_taichi.model import Model
     from ancf_taichi.solvers.linalg import limit_blas_threads
     from ancf_taichi.io.results import write_json
-    from run import blade_case, machine_info
+    from run import blade_model, machine_info
 
     limit_blas_threads()
     specs = [{"sections": s} for s in args.sections]
@@ -141,9 +139,7 @@ def main(argv=None) -> int:
     c = (1.0 + alpha) * (1.0 - alpha) ** 2 / 4.0 * h * h
     rng = np.random.default_rng(0)
     for spec in specs:
-        case = blade_case(spec)
-        mesh = build_mesh(case.geometry)
-        model = Model(mesh, case.material, case.loads, gauss=case.solver.gauss)
+        case, mesh, model = blade_model(spec)
         M = sp.csr_matrix(model.mass())
         J = sp.csr_matrix(M + c * model.stiffness(model.q0))
         b = rng.standard_normal(model.n)

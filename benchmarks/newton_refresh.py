@@ -47,15 +47,11 @@ def main(argv=None) -> int:
     from ancf_taichi.runtime import init_taichi
 
     init_taichi("cpu", "f64")
-    from ancf_taichi.geometry import build_mesh
-    from ancf_taichi.model import Model
     from ancf_taichi.solvers.hht import HHTAlpha
     from ancf_taichi.io.results import write_json
-    from run import blade_case, machine_info
+    from run import blade_model, machine_info
 
-    case = blade_case({"sections": args.sections})
-    mesh = build_mesh(case.geometry)
-    model = Model(mesh, case.material, case.loads, gauss=case.solver.gauss)
+    case, mesh, model = blade_model({"sections": args.sections})
     HHTAlpha.from_config(case.solver).integrate(model, None, None, 0.01)  # warm-up: compile the kernels
 
     results = {"machine": machine_info(), "command": " ".join(["benchmarks/newton_refresh.py"] + (argv or sys.argv[1:])),

@@ -187,6 +187,16 @@ def blade_case(spec: dict):
     return case.replace(geometry=g)
 
 
+def blade_model(spec: dict):
+    """(case, mesh, model) of a benchmark blade (Taichi initialised by the caller)."""
+    from ancf_taichi.geometry import build_mesh
+    from ancf_taichi.model import Model
+
+    case = blade_case(spec)
+    mesh = build_mesh(case.geometry)
+    return case, mesh, Model(mesh, case.material, case.loads, gauss=case.solver.gauss)
+
+
 def deformed_state(model, seed: int = 0):
     """Free and full coordinates of a bent and perturbed blade: u_z = 0.5 m (y / Ls)^2 plus noise."""
     import numpy as np
@@ -559,14 +569,10 @@ def precision_probe(spec: dict, opts: dict) -> dict:
     from ancf_taichi.runtime import init_taichi
 
     ti = init_taichi("cpu", "f32", cpu_max_num_threads=opts["threads"])
-    from ancf_taichi.geometry import build_mesh
-    from ancf_taichi.model import Model
     from ancf_taichi.solvers.linalg import SPDFactor
     from numpy_force import NumpyForce
 
-    case = blade_case(spec)
-    mesh = build_mesh(case.geometry)
-    model = Model(mesh, case.material, case.loads, gauss=case.solver.gauss)
+    case, mesh, model = blade_model(spec)
     k = model.kernels
     _, q_full = deformed_state(model)
     g32 = k.gradient(q_full)
@@ -612,15 +618,11 @@ def gpu_probe(spec: dict, opts: dict) -> dict:
     got = str(ti.lang.impl.current_cfg().arch)
     if "cpu" in got or "x64" in got or "arm64" in got:
         return {"arch": arch, "skipped": f"no {arch} device: Taichi fell back to {got}"}
-    from ancf_taichi.geometry import build_mesh
-    from ancf_taichi.model import Model
     from numpy_force import NumpyForce
 
     out = {"arch": arch, "precision": precision, "device_arch": got, "sizes": []}
     for ns in GPU_SIZES:
-        case = blade_case({"sections": ns})
-        mesh = build_mesh(case.geometry)
-        model = Model(mesh, case.material, case.loads, gauss=case.solver.gauss)
+        case, mesh, model = blade_model({"sections": ns})
         k = model.kernels
         _, q_full = deformed_state(model)
         g = k.gradient(q_full)
