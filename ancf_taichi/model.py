@@ -114,7 +114,8 @@ class Model:
             log.warning("Taichi not initialised; initialising cpu/f64")
             init_taichi("cpu", "f64")
         from .element.constitutive import section_of_material
-        from .element.thin_plate import TangentAssembler, ThinPlateKernels
+        from .element.assembly import TangentAssembler
+        from .element.thin_plate import ThinPlateKernels
 
         self.mesh = mesh
         self.material = material
@@ -138,6 +139,7 @@ class Model:
         self._assembler = TangentAssembler(mesh.element_dofs(), mesh.n_dofs, self.B)
         self._assembler_full = None
         self.energy_terms: list = []
+        self._point_shapes: dict = {}  # name -> (N (12,), element dofs (36,)) of the named points
         self._term_assemblers: list = []  # one TangentAssembler (free coordinates) per energy term
         self._term_assemblers_full: list = []
         self._assemble_constant_loads()
@@ -172,13 +174,13 @@ class Model:
 
     def elastic_force(self, q: np.ndarray) -> np.ndarray:
         """(n,) Q_k = -dU/dq at free coordinates q (paper Eq. 31)."""
-        return self.BT @ self.elastic_force_full(self.expand(q))
+        return self.constraints.reduce_vector(self.elastic_force_full(self.expand(q)))
 
     def external_force(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
         """(n,) reduced external force B^T Q_e(q_full, t)."""
         if not self.loads:
             return self._Q_const_red.copy()
-        return self.BT @ self.external_force_full(self.expand(q), t)
+        return self.constraints.reduce_vector(self.external_force_full(self.expand(q), t))
 
     def stiffness(self, q: np.ndarray) -> sp.csr_matrix:
         """(n, n) symmetric tangent stiffness K = -dQ_k/dq = d2U/dq2 (B^T K B), element finite differences.
@@ -224,7 +226,7 @@ class Model:
         (n_dofs,) dU/dq, ``strain_energy(q_full)`` -> float and ``element_tangents(q_full)`` ->
         (n_term_elem, m, m). Its force, energy and tangent join the plate elements' everywhere.
         """
-        from .element.thin_plate import TangentAssembler
+        from .element.assembly import TangentAssembler
 
         for name in ("gradient", "strain_energy", "element_tangents"):
             if not callable(getattr(term, name, None)):
@@ -258,7 +260,7 @@ class Model:
 
     def stiffness_full(self, q_full: np.ndarray) -> sp.csr_matrix:
         """(n_dofs, n_dofs) symmetric tangent in full coordinates (singular: rigid-body modes)."""
-        from .element.thin_plate import TangentAssembler
+        from .element.assembly import TangentAssembler
 
         q_full = np.asarray(q_full, dtype=float)
         if self._assembler_full is None:
@@ -319,7 +321,10 @@ class Model:
 
     def point_position(self, name: str, q: np.ndarray) -> np.ndarray:
         """(3,) position of the named point for free (n,) or full (n_dofs,) coordinates q."""
-        N, dofs = point_shape(self.mesh, name)
+        shape = self._point_shapes.get(name)
+        if shape is None:  # the outputs ask at every step: the shape functions of a point are constant
+            shape = self._point_shapes[name] = point_shape(self.mesh, name)
+        N, dofs = shape
         return N @ self._full(q)[dofs].reshape(12, 3)
 
     def displacement(self, name: str, q: np.ndarray) -> np.ndarray:

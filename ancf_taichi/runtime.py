@@ -6,6 +6,7 @@ import logging
 log = logging.getLogger(__name__)
 
 _STATE: dict = {}
+GENERATION = [0]  # counts ti.init calls: launches bound under an earlier runtime must not be reused
 
 ARCHES = ("cpu", "cuda", "vulkan", "metal", "gpu")
 
@@ -34,10 +35,12 @@ def init_taichi(arch: str = "cpu", precision: str = "f64", **kwargs):
     opts = dict(arch=ti_arch, default_fp=fp, default_ip=ti.i32, log_level=ti.WARN)
     opts.update(kwargs)
     ti.init(**opts)
+    GENERATION[0] += 1
     got = ti.lang.impl.current_cfg().arch
     if arch != "cpu" and got in (ti.x64, ti.arm64):
         log.warning("arch = %r: no such device here, Taichi runs on the CPU (%s) instead", arch, got.name)
     _memoise_source_positions()
+    _memoise_function_sources()
     _STATE["key"] = key
     log.info("taichi initialised: arch=%s precision=%s", arch, precision)
     return ti
@@ -79,6 +82,66 @@ def _memoise_source_positions() -> None:
 
     get_pos_info._ancf_memoised = True
     ASTTransformerContext.get_pos_info = get_pos_info
+
+
+def _memoise_function_sources() -> None:
+    """Read each Taichi function's source once per process, not at every call site the front end expands.
+
+    Taichi 1.7's front end fetches, re-wraps and dedents a ``ti.func``'s source (``inspect`` walks every
+    loaded module to find its file, then tokenizes the file) each time it meets a call to it, and the
+    unrolled loops of the element kernels call the same few functions hundreds of times; each decorator
+    also asks ``inspect.getframeinfo`` whether it sits in a class body. Together these were about a third
+    of the front end and of the CLI's import time (docs/performance.md, "Small models"). A function's
+    source does not change while a process runs, so the lookups are memoised here (keyed by the function
+    object) and the class-body test reads the one source line it needs through ``linecache``. The
+    front end still parses a fresh tree at every call site (it annotates the tree), so the generated IR,
+    and with it the offline-cache key, is the same as before.
+    """
+    import functools
+    import linecache
+    import sys
+    import textwrap
+    import types
+
+    try:
+        from taichi.lang import kernel_impl
+    except ImportError:  # pragma: no cover - another Taichi layout: leave it alone
+        return
+    if getattr(kernel_impl, "_ancf_memoised", False):
+        return
+    needed = ("getsourcefile", "getsourcelines", "textwrap", "_inside_class", "_KERNEL_CLASS_STACKFRAME_STMT_RES")
+    if not all(hasattr(kernel_impl, name) for name in needed):  # pragma: no cover - another Taichi
+        return
+    source_file, source_lines = {}, {}
+    original_file, original_lines = kernel_impl.getsourcefile, kernel_impl.getsourcelines
+
+    def getsourcefile(obj):
+        if obj not in source_file:
+            source_file[obj] = original_file(obj)
+        return source_file[obj]
+
+    def getsourcelines(obj):
+        if obj not in source_lines:
+            source_lines[obj] = original_lines(obj)
+        lines, start = source_lines[obj]
+        return list(lines), start
+
+    kernel_impl.getsourcefile = getsourcefile
+    kernel_impl.getsourcelines = getsourcelines
+    kernel_impl.textwrap = types.SimpleNamespace(fill=functools.lru_cache(maxsize=None)(textwrap.fill),
+                                                 dedent=functools.lru_cache(maxsize=4096)(textwrap.dedent))
+    patterns = kernel_impl._KERNEL_CLASS_STACKFRAME_STMT_RES
+
+    def _inside_class(level_of_class_stackframe):  # same frame depth as the function it replaces
+        try:
+            frame = sys._getframe(level_of_class_stackframe)
+        except ValueError:
+            return False
+        line = linecache.getline(frame.f_code.co_filename, frame.f_lineno).strip()
+        return any(p.match(line) for p in patterns)
+
+    kernel_impl._inside_class = _inside_class
+    kernel_impl._ancf_memoised = True
 
 
 def reset_taichi() -> None:

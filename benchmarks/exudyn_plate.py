@@ -282,7 +282,7 @@ def profile_breakdown(prof, total_s: float, st: dict) -> dict:
         "strain_energy (reused sum or kernel)": ("model.py", "strain_energy"),
         "tangent (element_tangents: FD kernel, Ke out)": ("thin_plate.py", "element_tangents"),
         "stiffness (tangents + assembly)": ("model.py", "stiffness"),
-        "assembly (TangentAssembler.assemble)": ("thin_plate.py", "assemble"),
+        "assembly (TangentAssembler.assemble)": ("assembly.py", "assemble"),
         "J factor (SPDFactor.__init__)": ("linalg.py", "__init__"),
         "J / M solves (SPDFactor.solve)": ("linalg.py", "solve"),
         "HHT factor_J (M + cK and factor)": ("hht.py", "factor_J"),

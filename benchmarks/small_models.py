@@ -4,10 +4,14 @@
 In one process (warm offline cache assumed; run it twice on a fresh machine), side by side:
 
 * ``trivial_launch``      - a kernel with one ndarray argument that writes one number (the floor);
-* ``force_call``          - ``ThinPlateKernels.gradient`` on the default 6-element blade (q in, force out);
-* ``force_kernel``        - the force kernel alone (``launch_force``) on the same model;
-* ``force_kernel_numpy``  - the same launch with the per-mesh data passed as numpy arrays instead of
-                            Taichi ndarrays (the alternative for the constant arguments);
+* ``force_call``          - ``ThinPlateKernels.gradient`` on the default 6-element blade (q in, force out),
+                            its launch bound once (ancf_taichi/launch.py);
+* ``force_call_ordinary`` - the same call with bound launches switched off (``ANCF_TAICHI_BOUND_LAUNCH=0``:
+                            per-mesh data as Taichi ndarrays, an ordinary kernel call per launch, as
+                            before issue 17);
+* ``force_kernel``        - an ordinary launch of the force kernel alone (``launch_force``) on the
+                            caller's numpy arrays;
+* ``tangent_call``        - ``ThinPlateKernels.element_tangents`` (bound), and ``tangent_call_ordinary``;
 * ``hht_step``            - one HHT-alpha step with the Newton matrix reused, 8-element plate (the
                             10 m x 1 m x 0.05 m steel strip of benchmarks/exudyn_plate.py), from
                             ``ancf_taichi.solvers.hht`` internals as benchmarks/run.py measures it;
@@ -84,16 +88,18 @@ def main(argv=None) -> int:
     res["force_call"] = best(lambda: k.gradient(q_full), args.repeats)
     qv = np.ascontiguousarray(q_full)
     fv, wv = np.zeros_like(qv), np.empty(k.n_elem)
+    from ancf_taichi.launch import ENV_SWITCH
     res["force_kernel"] = best(lambda: (k.launch_force(qv, fv, wv), ti.sync()), args.repeats)
-    consts = [a.to_numpy() for a in (k._q0, k._conn, k._size, k._tab, k._geo, k._stiff, k._node_ptr,
-                                     k._node_slot, k._fe)]
-    thin_plate.force_gather(qv, *consts[:8], consts[8], fv, wv, k.n_gp)
-
-    def numpy_launch():
-        thin_plate.force_gather(qv, *consts[:8], consts[8], fv, wv, k.n_gp)
-        ti.sync()
-
-    res["force_kernel_numpy"] = best(numpy_launch, args.repeats)
+    res["tangent_call"] = best(lambda: k.element_tangents(q_full), max(args.repeats // 4, 5))
+    os.environ[ENV_SWITCH] = "0"  # the same kernels, every launch an ordinary call (the previous path)
+    try:
+        k_ord = thin_plate.ThinPlateKernels(model.mesh, model.section, model.gauss)
+    finally:
+        del os.environ[ENV_SWITCH]
+    k_ord.gradient(q_full)
+    k_ord.element_tangents(q_full)
+    res["force_call_ordinary"] = best(lambda: k_ord.gradient(q_full), args.repeats)
+    res["tangent_call_ordinary"] = best(lambda: k_ord.element_tangents(q_full), max(args.repeats // 4, 5))
 
     # HHT step on the 8-element strip (the Exudyn comparison's plate), matrix reused
     from ancf_taichi.config import Case
@@ -114,7 +120,8 @@ def main(argv=None) -> int:
     print(f"threads {args.threads}, {res['n_elements']} elements, ready in {ready:.2f} s")
     print(f"{'measure':>22} | {'wall (us)':>10} | {'cpu (us)':>10} | {'x trivial (wall)':>16}")
     floor = res["trivial_launch"]["best"]
-    for name in ("trivial_launch", "force_call", "force_kernel", "force_kernel_numpy"):
+    for name in ("trivial_launch", "force_call", "force_call_ordinary", "force_kernel", "tangent_call",
+                 "tangent_call_ordinary"):
         r = res[name]
         print(f"{name:>22} | {r['best'] * 1e6:10.1f} | {r['cpu_best'] * 1e6:10.1f} | {r['best'] / floor:16.2f}")
     hs = res["hht_step"].get("reused", {})

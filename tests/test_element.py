@@ -84,7 +84,7 @@ def test_element_fd_tangent_matches_global_fd_of_force(models, scheme, tol):
     m = models["sphere"]
     q = deformed(m, 0.01)
     Ke = m.kernels.element_tangents(q, scheme)
-    from ancf_taichi.element.thin_plate import TangentAssembler
+    from ancf_taichi.element.assembly import TangentAssembler
 
     K = TangentAssembler(m.mesh.element_dofs(), m.n_dofs).assemble(Ke).toarray()
     np.testing.assert_allclose(K, K.T, rtol=0, atol=1e-12 * np.abs(K).max())

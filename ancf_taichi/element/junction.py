@@ -37,6 +37,7 @@ import numpy as np
 import taichi as ti
 
 from ..errors import InputError, check_int, check_positive
+from ..launch import BoundLaunch
 from .quadrature import SIDES, gauss_1d
 from .shape import shape_functions
 
@@ -310,34 +311,46 @@ class BondedJunctions:
         self.tsel = np.ascontiguousarray(geo["tsel"])
         self.ref = np.ascontiguousarray(geo["ref"])
         self.hpos = np.ascontiguousarray(np.sqrt(mesh.size[J[:, 0], 0] * mesh.size[J[:, 0], 1]))
+        self.k = np.zeros(self.n_elem)
         self.set_stiffness(1.0 if stiffness is None else stiffness)
         self._energy_q = None
         self._energy = 0.0
+        # launch buffers, updated in place: the launches are bound once (ancf_taichi/launch.py)
+        self._q = np.zeros(self.n_dofs)
+        self._fe = np.zeros((self.n_elem, N_COORD))
+        self._We = np.zeros(self.n_elem)
+        self._Ke = None
+        self._force_launch = BoundLaunch(junction_force_kernel, self._q, self.dofs, self.tab, self.tsel,
+                                         self.ref, self.k, self._fe, self._We)
+        self._tangent_launch = None
 
     def set_stiffness(self, stiffness) -> None:
         """k per junction element (scalar or (n_j,)), N; no recompilation."""
         k = np.broadcast_to(np.asarray(stiffness, dtype=np.float64), (self.n_elem,)).copy()
         if np.any(~np.isfinite(k)) or np.any(k < 0.0):
             raise InputError(f"junction stiffness must be finite and >= 0, got min {k.min():g}")
-        self.k = np.ascontiguousarray(k)
+        np.copyto(self.k, k)  # in place: the bound launches hold its address
         self._energy_q = None
 
     def element_forces(self, q_full: np.ndarray):
         """((n_j, 72) element gradients, (n_j,) element energies) at the full coordinates."""
-        q = np.ascontiguousarray(q_full, dtype=np.float64)
-        if q.shape != (self.n_dofs,):
-            raise ValueError(f"q has shape {q.shape}, expected ({self.n_dofs},)")
-        fe = np.empty((self.n_elem, N_COORD))
-        We = np.empty(self.n_elem)
-        junction_force_kernel(q, self.dofs, self.tab, self.tsel, self.ref, self.k, fe, We)
-        return fe, We
+        self._load_q(q_full)
+        self._force_launch()
+        return self._fe.copy(), self._We.copy()
+
+    def _load_q(self, q_full: np.ndarray) -> None:
+        q_full = np.asarray(q_full)
+        if q_full.shape != (self.n_dofs,):
+            raise ValueError(f"q has shape {q_full.shape}, expected ({self.n_dofs},)")
+        np.copyto(self._q, q_full)
 
     def gradient(self, q_full: np.ndarray) -> np.ndarray:
         """(n_dofs,) dU_junction/dq_full (assembled in element order: reproducible)."""
-        fe, We = self.element_forces(q_full)
+        self._load_q(q_full)
+        self._force_launch()
         self._energy_q = np.array(q_full, dtype=np.float64)
-        self._energy = float(We.sum())
-        return np.bincount(self.element_dofs.reshape(-1), weights=fe.reshape(-1), minlength=self.n_dofs)
+        self._energy = float(self._We.sum())
+        return np.bincount(self.element_dofs.reshape(-1), weights=self._fe.reshape(-1), minlength=self.n_dofs)
 
     def strain_energy(self, q_full: np.ndarray) -> float:
         """U_junction (J)."""
@@ -348,11 +361,15 @@ class BondedJunctions:
 
     def element_tangents(self, q_full: np.ndarray, rel_step: float | None = None) -> np.ndarray:
         """(n_j, 72, 72) d2U_j/dq_j^2 by central differences of the element gradient (not symmetrised)."""
-        q = np.ascontiguousarray(q_full, dtype=np.float64)
+        self._load_q(q_full)
         rel = float(np.finfo(np.float64).eps ** (1.0 / 3.0)) if rel_step is None else float(rel_step)
-        Ke = np.empty((self.n_elem, N_COORD, N_COORD))
-        junction_tangent_kernel(q, self.dofs, self.tab, self.tsel, self.ref, self.k, self.hpos, rel, Ke)
-        return Ke
+        if self._tangent_launch is None:
+            self._Ke = np.zeros((self.n_elem, N_COORD, N_COORD))
+            self._tangent_launch = BoundLaunch(junction_tangent_kernel, self._q, self.dofs, self.tab,
+                                               self.tsel, self.ref, self.k, self.hpos, rel, self._Ke)
+        self._tangent_launch.set_scalar(7, rel)
+        self._tangent_launch()
+        return self._Ke.copy()
 
     def angles_deg(self, q_full: np.ndarray) -> np.ndarray:
         """(n_j, n_g) current angle between the normals at the edge points, degrees (numpy; post-processing)."""

@@ -44,6 +44,7 @@ import numpy as np
 import taichi as ti
 
 from ..errors import InputError, check_choice, check_int
+from ..launch import BoundLaunch, bound_launch_available
 from .constitutive import ShellSection, covariant_stiffness, section_of_material
 from .quadrature import element_tables, shape_tables
 
@@ -418,6 +419,10 @@ class ThinPlateKernels:
         self.np_float = np.float32 if _default_fp_is_f32() else np.float64  # numpy type of Taichi's float
         self.eps_machine = float(np.finfo(self.np_float).eps)
         fp = self.np_float
+        # On the CPU every array is a numpy array that this object owns and updates in place, so the
+        # launches are bound once (ancf_taichi/launch.py); elsewhere the constant data live on the device
+        # as Taichi ndarrays and each launch is an ordinary kernel call.
+        self.host_arrays = bound_launch_available()
 
         ref = reference_geometry(mesh, self.gauss)
         self.reference = ref
@@ -426,30 +431,44 @@ class ThinPlateKernels:
         slots = np.argsort(mesh.elements.reshape(-1), kind="stable")  # (element * 4 + local node), by node
         counts = np.bincount(mesh.elements.reshape(-1), minlength=self.n_nodes)
 
-        def nd(array, dtype, element_shape=()):
-            array = np.ascontiguousarray(array, dtype=dtype)
-            shape = array.shape[: array.ndim - len(element_shape)]
-            ti_dtype = ti.i32 if dtype == np.int32 else float
-            if element_shape:
-                ti_dtype = (ti.types.vector(element_shape[0], ti_dtype) if len(element_shape) == 1
-                            else ti.types.matrix(*element_shape, ti_dtype))
-            out = ti.ndarray(ti_dtype, shape=shape)
-            out.from_numpy(array)
-            return out
-
-        self._q0 = nd(mesh.nodes.reshape(-1), fp)
-        self._conn = nd(mesh.elements, np.int32)
-        self._size = nd(mesh.size, fp)
-        self._tab = nd(np.moveaxis(tables[1:], 0, -1), fp, (5,))  # (n_gp, 12, 5) N_xi .. N_xieta
-        self._geo = nd(geo, fp, (N_GEO,))
-        self._node_ptr = nd(np.concatenate([[0], np.cumsum(counts)]), np.int32)
-        self._node_slot = nd(slots if slots.size else np.zeros(1), np.int32)
-        self._fe = ti.ndarray(float, shape=(ne, N_COORD))  # element forces (gather assembly)
+        self._q0 = self._array(mesh.nodes.reshape(-1), fp)
+        self._conn = self._array(mesh.elements, np.int32)
+        self._size = self._array(mesh.size, fp)
+        self._tab = self._array(np.moveaxis(tables[1:], 0, -1), fp, (5,))  # (n_gp, 12, 5) N_xi .. N_xieta
+        self._geo = self._array(geo, fp, (N_GEO,))
+        self._node_ptr = self._array(np.concatenate([[0], np.cumsum(counts)]), np.int32)
+        self._node_slot = self._array(slots if slots.size else np.zeros(1), np.int32)
+        self._fe = self._array(np.zeros((ne, N_COORD)), fp)  # element forces (gather assembly)
         self._stiff = None
-        self._interp = None  # tangent work arrays, allocated on the first tangent
         self.set_material(material)
+        # the launch buffers: coordinates in, force, element energies and element tangents out
+        self._q = np.zeros(self.n_dofs, dtype=fp)
+        self._force = np.zeros(self.n_dofs, dtype=fp)
+        self._We = np.zeros(ne, dtype=fp)
+        common = (self._q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff)
+        if self.assembly == "gather":
+            self._force_launch = BoundLaunch(force_gather, *common, self._node_ptr, self._node_slot,
+                                             self._fe, self._force, self._We, ng, bind=self.host_arrays)
+        else:
+            self._force_launch = BoundLaunch(force_atomic, *common, self._force, self._We, ng,
+                                             bind=self.host_arrays)
+        self._tangent_launch = None  # made on the first tangent, with its work arrays
         self.compile_times: dict = {}
         self._energy_q = None  # the full q whose strain energy _energy_sum holds (set by the force call)
+
+    def _array(self, array, dtype, element_shape=()):
+        """A constant kernel argument: numpy (CPU, bound launches) or a Taichi ndarray (a device)."""
+        array = np.ascontiguousarray(array, dtype=dtype)
+        if self.host_arrays:
+            return array
+        shape = array.shape[: array.ndim - len(element_shape)]
+        ti_dtype = ti.i32 if dtype == np.int32 else float
+        if element_shape:
+            ti_dtype = (ti.types.vector(element_shape[0], ti_dtype) if len(element_shape) == 1
+                        else ti.types.matrix(*element_shape, ti_dtype))
+        out = ti.ndarray(ti_dtype, shape=shape)
+        out.from_numpy(array)
+        return out
 
     # -- section ----------------------------------------------------------------------------------------
     def set_material(self, material) -> None:
@@ -462,9 +481,13 @@ class ThinPlateKernels:
         self.section = section
         ref = self.reference
         S_cov = covariant_stiffness(ref, section)  # (n_elem, n_gp, 6, 6)
+        packed = np.ascontiguousarray(S_cov[:, :, _I, _J], dtype=self.np_float)
         if self._stiff is None:
-            self._stiff = ti.ndarray(ti.types.vector(21, float), shape=(self.n_elem, self.n_gp))
-        self._stiff.from_numpy(np.ascontiguousarray(S_cov[:, :, _I, _J], dtype=self.np_float))
+            self._stiff = self._array(packed, self.np_float, (21,))
+        elif self.host_arrays:
+            np.copyto(self._stiff, packed)  # in place: the bound launches hold its address
+        else:
+            self._stiff.from_numpy(packed)
 
     # -- calls ------------------------------------------------------------------------------------------
     def _timed(self, name, fn, *args):
@@ -476,15 +499,16 @@ class ThinPlateKernels:
             self.compile_times[name] = time.perf_counter() - t0  # compile (or cache load) + first run
         return out
 
-    def _as_q(self, q_full: np.ndarray) -> np.ndarray:
-        q = np.ascontiguousarray(q_full, dtype=self.np_float)
-        if q.shape != (self.n_dofs,):
-            raise ValueError(f"q has shape {q.shape}, expected ({self.n_dofs},)")
-        return q
+    def _load_q(self, q_full: np.ndarray) -> None:
+        q_full = np.asarray(q_full)
+        if q_full.shape != (self.n_dofs,):
+            raise ValueError(f"q has shape {q_full.shape}, expected ({self.n_dofs},)")
+        np.copyto(self._q, q_full)
 
     def launch_force(self, q: np.ndarray, force: np.ndarray, We: np.ndarray) -> None:
-        """One force-kernel launch: q, force (n_dofs,) and We (n_elem,) arrays of the Taichi float type
-        (force zeroed for atomic assembly). The benchmarks time this kernel-only call."""
+        """One ordinary force-kernel launch on the caller's arrays q, force (n_dofs,) and We (n_elem,) of
+        the Taichi float type (force zeroed for atomic assembly). The model uses the bound launch of
+        ``gradient``; the benchmarks time this one beside it."""
         common = (q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff)
         if self.assembly == "gather":
             force_gather(*common, self._node_ptr, self._node_slot, self._fe, force, We, self.n_gp)
@@ -497,13 +521,13 @@ class ThinPlateKernels:
         The force kernel sums the strain energy as well; a following ``strain_energy`` at the same q (the
         integrators' energy balance after each step) returns it without another pass over the elements.
         """
-        q = self._as_q(q_full)
-        We = np.empty(self.n_elem, dtype=self.np_float)
-        force = np.zeros(self.n_dofs, dtype=self.np_float)
-        self._timed("force", self.launch_force, q, force, We)
-        self._energy_sum = float(np.sum(We, dtype=np.float64))  # in element order: reproducible
+        self._load_q(q_full)
+        if self.assembly == "atomic":
+            self._force.fill(0.0)
+        self._timed("force", self._force_launch)
+        self._energy_sum = float(np.sum(self._We, dtype=np.float64))  # in element order: reproducible
         self._energy_q = np.array(q_full, dtype=np.float64)
-        return force if force.dtype == np.float64 else force.astype(np.float64)
+        return self._force.astype(np.float64)  # a copy: the buffer is the next launch's output
 
     def strain_energy(self, q_full: np.ndarray) -> float:
         """U (J) at the full coordinates q (from the force kernel, which sums the element energies)."""
@@ -524,15 +548,35 @@ class ThinPlateKernels:
         central = 1 if scheme == "central" else 0
         if rel_step is None:
             rel_step = self.eps_machine ** (1.0 / 3.0 if central else 0.5)
-        Ke = np.empty((self.n_elem, N_COORD, N_COORD), dtype=self.np_float)
-        self._timed("tangent", self.launch_tangent, self._as_q(q_full), Ke, float(rel_step), central)
-        return Ke if Ke.dtype == np.float64 else Ke.astype(np.float64)
+        self._load_q(q_full)
+        if self._tangent_launch is None:
+            self._interp = self._array(np.zeros((self.n_elem, self.n_gp, 15)), self.np_float, (15,))
+            self._Ke = np.zeros((self.n_elem, N_COORD, N_COORD), dtype=self.np_float)
+            self._tangent_launch = BoundLaunch(
+                tangent_columns, self._q, self._q0, self._conn, self._size, self._tab, self._geo,
+                self._stiff, self._interp, self._fe, self._Ke, float(rel_step), central, self.n_gp,
+                bind=self.host_arrays)
+            self._base_launch = self._force_launch
+            if self.assembly == "atomic":  # the element blocks come from the gather kernel
+                self._base_launch = BoundLaunch(
+                    force_gather, self._q, self._q0, self._conn, self._size, self._tab, self._geo,
+                    self._stiff, self._node_ptr, self._node_slot, self._fe, np.zeros_like(self._force),
+                    np.zeros_like(self._We), self.n_gp, bind=self.host_arrays)
+        self._tangent_launch.set_scalar(10, float(rel_step))
+        self._tangent_launch.set_scalar(11, central)
+        self._timed("tangent", self._run_tangent, central)
+        return self._Ke.astype(np.float64)  # a copy: the buffer is the next launch's output
+
+    def _run_tangent(self, central: int) -> None:
+        if not central:  # the unperturbed element forces into self._fe (from self._q, as the tangent)
+            self._base_launch()
+        self._tangent_launch()
 
     def launch_tangent(self, q: np.ndarray, Ke: np.ndarray, rel_step: float, central: int) -> None:
-        """One tangent-kernel launch into Ke (n_elem, 36, 36) (the benchmarks time this kernel-only call)."""
-        if self._interp is None:
-            self._interp = ti.ndarray(ti.types.vector(15, float), shape=(self.n_elem, self.n_gp))
-        if not central:  # the unperturbed element forces, into self._fe
+        """One ordinary tangent-kernel launch into the caller's Ke (n_elem, 36, 36) (benchmarks)."""
+        if self._tangent_launch is None:
+            self.element_tangents(q, "central" if central else "forward", rel_step)
+        if not central:
             force_gather(q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff, self._node_ptr,
                          self._node_slot, self._fe, np.empty(self.n_dofs, dtype=self.np_float),
                          np.empty(self.n_elem, dtype=self.np_float), self.n_gp)
@@ -545,70 +589,3 @@ def _default_fp_is_f32() -> bool:
 
     key = taichi_settings()
     return key is not None and key[1] == "f32"
-
-
-class TangentAssembler:
-    """Assembles (n_elem, m, m) element matrices into a symmetric scipy CSR matrix.
-
-    ``element_dofs`` (n_elem, m): the full coordinates of each element's rows (m = 36 for the plate
-    element; other energy terms, such as junctions, bring their own m). The COO -> CSR index pattern is
-    computed once. With ``B`` (q = B q_free + q_fixed) whose rows hold at most one entry (free, tied with
-    a factor, or fixed), the matrix is assembled directly in the free coordinates: K_red = B^T K B
-    without forming K. Element matrices are symmetrised, (K_e + K_e^T)/2, since the exact Hessian is
-    symmetric and the finite-difference one only nearly so.
-    """
-
-    def __init__(self, element_dofs: np.ndarray, n_dofs: int, B=None):
-        element_dofs = np.asarray(element_dofs)
-        ne, m = element_dofs.shape
-        rows = np.repeat(element_dofs, m, axis=1).reshape(-1)  # (ne*m*m,) row of entry (e,i,j)
-        cols = np.tile(element_dofs, (1, m)).reshape(-1)
-        weight = None
-        n = n_dofs
-        self.general_B = None
-        if B is not None and np.diff(B.tocsr().indptr).max(initial=0) > 1:
-            # rows with several entries (the rotation clamp's combinations): assemble the full matrix,
-            # then B^T K B
-            self.general_B = B.tocsr()
-            self._full = TangentAssembler(element_dofs, n_dofs, None)
-            self.shape = (B.shape[1], B.shape[1])
-            return
-        if B is not None:
-            B = B.tocsr()
-            counts = np.diff(B.indptr)
-            col_of = np.full(n_dofs, -1, dtype=np.int64)
-            fac_of = np.zeros(n_dofs)
-            has = counts == 1
-            col_of[has] = B.indices[B.indptr[:-1][has]]
-            fac_of[has] = B.data[B.indptr[:-1][has]]
-            keep = (col_of[rows] >= 0) & (col_of[cols] >= 0)
-            weight = fac_of[rows[keep]] * fac_of[cols[keep]]
-            rows, cols = col_of[rows[keep]], col_of[cols[keep]]
-            self.keep = keep
-            n = B.shape[1]
-        else:
-            self.keep = None
-        keys = rows.astype(np.int64) * n + cols
-        uniq, inv = np.unique(keys, return_inverse=True)
-        self.inverse = inv.reshape(-1)
-        self.weight = weight
-        self.indices = (uniq % n).astype(np.int32)
-        self.indptr = np.searchsorted(uniq // n, np.arange(n + 1)).astype(np.int32)
-        self.nnz = uniq.size
-        self.shape = (n, n)
-        self.n_elem = ne
-
-    def assemble(self, Ke: np.ndarray, symmetrise: bool = True):
-        import scipy.sparse as sp
-
-        if self.general_B is not None:
-            K = self._full.assemble(Ke, symmetrise)
-            return (self.general_B.T @ K @ self.general_B).tocsr()
-
-        if symmetrise:
-            Ke = 0.5 * (Ke + np.swapaxes(Ke, 1, 2))
-        vals = Ke.reshape(-1)
-        if self.keep is not None:
-            vals = vals[self.keep] * self.weight
-        data = np.bincount(self.inverse, weights=vals, minlength=self.nnz)
-        return sp.csr_matrix((data, self.indices.copy(), self.indptr.copy()), shape=self.shape)

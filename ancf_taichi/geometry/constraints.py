@@ -38,17 +38,39 @@ class Constraints:
     q_fixed: np.ndarray
     free_dofs: np.ndarray
     _normal: object = field(default=None, repr=False, compare=False)  # factor of B^T B (general B)
+    _single: object = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        # Rows of B with at most one entry (free, tied with a factor, or fixed; everything but the
+        # rotation clamp): B q and B^T f as an index gather and a bincount, the same sums in the same
+        # order as the sparse products without their per-call overhead (which dominates small models)
+        B = self.B.tocsr()
+        counts = np.diff(B.indptr)
+        if counts.max(initial=0) <= 1:
+            rows = np.nonzero(counts)[0]
+            first = B.indptr[rows]
+            object.__setattr__(self, "_single", (rows, B.indices[first].astype(np.intp), B.data[first]))
 
     @property
     def n_free(self) -> int:
         return int(self.B.shape[1])
 
     def expand(self, q_free: np.ndarray) -> np.ndarray:
-        return self.B @ q_free + self.q_fixed
+        if self._single is None or np.ndim(q_free) != 1 or np.iscomplexobj(q_free):
+            return self.B @ q_free + self.q_fixed
+        rows, cols, fac = self._single
+        q = self.q_fixed.copy()
+        q[rows] += fac * q_free[cols]
+        return q
 
     def expand_rate(self, v_free: np.ndarray) -> np.ndarray:
         """Velocities and accelerations: the fixed part does not move."""
-        return self.B @ v_free
+        if self._single is None or np.ndim(v_free) != 1:
+            return self.B @ v_free
+        rows, cols, fac = self._single
+        v = np.zeros(self.q_fixed.shape, dtype=np.result_type(v_free, fac))
+        v[rows] = fac * v_free[cols]
+        return v
 
     def restrict(self, q: np.ndarray) -> np.ndarray:
         """The free coordinates of a full vector that satisfies the constraints."""
@@ -57,7 +79,11 @@ class Constraints:
         return self._normal.solve(self.B.T @ (np.asarray(q, dtype=float) - self.q_fixed))
 
     def reduce_vector(self, f: np.ndarray) -> np.ndarray:
-        return self.B.T @ f
+        """B^T f of a full vector f (n_dofs,): the generalised force on the free coordinates."""
+        if self._single is None or np.ndim(f) != 1 or np.iscomplexobj(f):
+            return self.B.T @ f
+        rows, cols, fac = self._single
+        return np.bincount(cols, weights=fac * f[rows], minlength=self.B.shape[1])
 
     def reduce_matrix(self, K) -> sp.csr_matrix:
         return (self.B.T @ K @ self.B).tocsr()

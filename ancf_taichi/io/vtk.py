@@ -16,7 +16,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..element.shape import shape_functions
+from ..element.shape import gradient_scale, reference_shape
 from ..errors import InputError, check_int
 from .results import _atomic_write_bytes as _atomic_write
 
@@ -59,11 +59,12 @@ def sample_surface(mesh, q=None, subdivisions: int = 4, fields=None):
     extra = {k: mesh.element_coordinates(np.asarray(v, dtype=float)) for k, v in (fields or {}).items()}
     pts, ref, nrm = [], [], []
     out = {k: [] for k in extra}
+    # the normalised shape functions on the grid, once; per element only the factors [1, a, b] and 1/a, 1/b
+    N_hat, Nx_hat, Ny_hat = (reference_shape(xi, eta, dx, dy) for dx, dy in ((0, 0), (1, 0), (0, 1)))
     for e in range(mesh.n_elements):
         a, b = mesh.size[e]
-        N = shape_functions(xi * a, eta * b, a, b)  # (n_grid, 12)
-        Nx = shape_functions(xi * a, eta * b, a, b, 1, 0)
-        Ny = shape_functions(xi * a, eta * b, a, b, 0, 1)
+        scale = gradient_scale(a, b)
+        N, Nx, Ny = N_hat * scale, Nx_hat * (scale / a), Ny_hat * (scale / b)  # (n_grid, 12)
         ec = e_cur[e].reshape(12, 3)
         pts.append(N @ ec)
         ref.append(N @ e_ref[e].reshape(12, 3))

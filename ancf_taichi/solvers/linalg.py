@@ -23,6 +23,7 @@ import logging
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg.lapack import dpbtrs as _pbtrs
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
@@ -346,7 +347,11 @@ class SPDFactor:
             return np.array(B).reshape(b.shape)
         bp = b[self._perm]
         if self.method == "banded-cholesky":
-            xp = sla.cho_solve_banded((self._cb, False), bp, check_finite=False)
+            # LAPACK's banded Cholesky solve itself: what cho_solve_banded calls, without the wrapper's
+            # argument handling (a third of a solve on a small model)
+            xp, info = _pbtrs(self._cb, bp, lower=0, overwrite_b=1)
+            if info != 0:  # pragma: no cover - only for invalid arguments
+                raise RuntimeError(f"LAPACK ?pbtrs failed, info = {info}")
         else:
             xp = self._splu.solve(bp)
             xp = xp + self._splu.solve(bp - self._Ap @ xp)  # one step of iterative refinement

@@ -1,4 +1,9 @@
-"""Result figures (matplotlib, Agg, imported lazily): tip histories and load-deflection curves."""
+"""Result figures (matplotlib, Agg, imported lazily): tip histories and load-deflection curves.
+
+Figures are made with matplotlib's object interface (``Figure`` drawn by the Agg canvas), not pyplot:
+pyplot's import (its backend machinery) took about as long as the rest of a small run's figure work,
+and nothing here is shown on screen.
+"""
 from __future__ import annotations
 
 from pathlib import Path
@@ -6,13 +11,14 @@ from pathlib import Path
 import numpy as np
 
 
-def _pyplot():
-    import matplotlib
+def _figure(**kwargs):
+    """A matplotlib Figure on an Agg canvas (kwargs: Figure's, e.g. figsize)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    fig = Figure(**kwargs)
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def _save(fig, path) -> Path:
@@ -25,7 +31,6 @@ def _save(fig, path) -> Path:
     os.close(fd)
     fig.savefig(tmp, dpi=110, bbox_inches="tight")
     os.replace(tmp, path)
-    _pyplot().close(fig)
     return path
 
 
@@ -36,8 +41,8 @@ def plot_tip_history(t, displacements: dict, path, component: int = 2, title: st
     displacements : name -> (n_t, 3) displacement history, m; ``component`` picks u_x, u_y or u_z.
     extra : label -> (t, u) further curves (e.g. a reference code), drawn dashed.
     """
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = _figure(figsize=(7, 4))
+    ax = fig.subplots()
     for name, u in displacements.items():
         ax.plot(t, np.asarray(u)[:, component], label=name)
     for label, (te, ue) in (extra or {}).items():
@@ -52,8 +57,8 @@ def plot_tip_history(t, displacements: dict, path, component: int = 2, title: st
 
 def plot_load_path(load_factors, displacements: dict, path, component: int = 2, title: str = "") -> Path:
     """Load factor against the displacement of each named point."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = _figure(figsize=(6, 4))
+    ax = fig.subplots()
     for name, u in displacements.items():
         ax.plot(np.asarray(u)[:, component], load_factors, ".-", label=name)
     ax.set_xlabel(f"u_{'xyz'[component]} (m)")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .plots import _pyplot, _save
+from .plots import _figure, _save
 
 DONE = ("ok", "limit_point", "not_converged", "failed")
 
@@ -57,8 +57,8 @@ def plot_sweep(keys, rows, path, max_modes: int = 6, title: str = "") -> Path:
         series = {}
         for r in rows:
             series.setdefault(str(r[keys[1]]), []).append(r)
-    plt = _pyplot()
-    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 3.8), squeeze=False)
+    fig = _figure(figsize=(5.2 * len(panels), 3.8))
+    axes = fig.subplots(1, len(panels), squeeze=False)
     for ax, (cols, ylabel) in zip(axes[0], panels):
         for sval, srows in series.items():
             srows = sorted(srows, key=lambda r: xpos[str(r[xkey])])

@@ -1,0 +1,72 @@
+"""Bound kernel launches (ancf_taichi/launch.py) give the same bits as ordinary kernel calls."""
+import numpy as np
+import pytest
+
+from ancf_taichi.config import default_case
+from ancf_taichi.geometry.blade import blade_mesh
+
+
+@pytest.fixture(scope="module")
+def model(taichi_runtime):
+    from ancf_taichi.model import Model
+
+    case = default_case()
+    return Model(blade_mesh(case.geometry), case.material, case.loads, case.solver.gauss)
+
+
+def _perturbed(model, seed):
+    rng = np.random.default_rng(seed)
+    return model.q0_full + 1e-3 * rng.standard_normal(model.n_dofs)
+
+
+def test_force_and_tangent_bound_equal_ordinary_calls(model):
+    from ancf_taichi.launch import bound_launch_available
+
+    k = model.kernels
+    assert bound_launch_available()  # CPU, Taichi 1.7: the fast path is the one the suite exercises
+    for seed in (1, 2, 3):  # several q through the same bound buffers
+        q = _perturbed(model, seed)
+        f = k.gradient(q)
+        assert k._force_launch.bound
+        f_ref, We = np.zeros(model.n_dofs), np.zeros(k.n_elem)
+        k.launch_force(q, f_ref, We)  # ordinary call, the caller's arrays
+        np.testing.assert_array_equal(f, f_ref)
+        assert k.strain_energy(q) == float(np.sum(We))
+        for scheme in ("forward", "central"):
+            Ke = k.element_tangents(q, scheme)
+            Ke_ref = np.zeros_like(Ke)
+            rel = k.eps_machine ** (1.0 / 3.0 if scheme == "central" else 0.5)
+            k.launch_tangent(q, Ke_ref, rel, int(scheme == "central"))
+            np.testing.assert_array_equal(Ke, Ke_ref)
+
+
+def test_outputs_are_copies_and_set_material_reaches_bound_launch(model):
+    from ancf_taichi.config import MaterialConfig
+
+    k = model.kernels
+    q = _perturbed(model, 4)
+    f1 = k.gradient(q)
+    f2 = k.gradient(_perturbed(model, 5))
+    assert not np.array_equal(f1, f2)  # f1 was not overwritten by the second launch
+    np.testing.assert_array_equal(f1, k.gradient(q))
+    mat = model.material
+    stiffer = MaterialConfig(E=2.0 * mat.E, nu=mat.nu, rho=mat.rho, thickness=mat.thickness)
+    try:
+        k.set_material(stiffer)
+        np.testing.assert_allclose(k.gradient(q), 2.0 * f1, rtol=1e-12, atol=1e-12 * np.abs(f1).max())
+    finally:
+        k.set_material(mat)
+    np.testing.assert_array_equal(k.gradient(q), f1)
+
+
+def test_switched_off_bound_launch_is_an_ordinary_call(model, monkeypatch):
+    from ancf_taichi.element.thin_plate import ThinPlateKernels
+    from ancf_taichi.launch import ENV_SWITCH
+
+    q = _perturbed(model, 6)
+    monkeypatch.setenv(ENV_SWITCH, "0")
+    k_off = ThinPlateKernels(model.mesh, model.material, model.gauss)
+    assert not k_off.host_arrays
+    f_off = k_off.gradient(q)
+    assert not k_off._force_launch.bound
+    np.testing.assert_array_equal(f_off, model.kernels.gradient(q))
