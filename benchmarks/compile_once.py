@@ -17,8 +17,10 @@ kernels, "warm" a later process with the cache the cold one left, and "other sha
                   one compile-time parameter, so this compiles (cold) or loads (warm) one instance more.
 
 ``--kernels previous`` runs the kernels of commit d7fa408 (benchmarks/baselines/thin_plate_d7fa408.py,
-per-instance Taichi fields) for the side-by-side baseline; ``both`` (default) runs both in one
-invocation. ``--cli`` also times the default case end to end (``ancf-blade run``) cold and warm.
+per-instance Taichi fields) for the side-by-side baseline; ``unrolled`` and ``compact`` the current
+kernels' two variants (issue 17: loops over the nodal vectors unrolled, or run-time loops, forced for
+every model of the probe); ``current`` the variant each mesh gets by default; ``both`` (default) runs
+previous and current, ``all`` previous, unrolled and compact, in one invocation. ``--cli`` also times the default case end to end (``ancf-blade run``) cold and warm.
 
 Usage::
 
@@ -56,7 +58,8 @@ g = case.geometry.__class__(**{{**case.geometry.__dict__, "sections": {sections}
 mesh = blade_mesh(g)
 q = mesh.nodes.reshape(-1) * 1.0001
 out = {{}}
-k = ThinPlateKernels(mesh, case.material, 4)
+kw = {{}} if {variant!r} in ("previous", "current") else {{"unroll": {variant!r} == "unrolled"}}
+k = ThinPlateKernels(mesh, case.material, 4, **kw)
 t0 = time.perf_counter(); k.gradient(q); t1 = time.perf_counter(); k.gradient(q); t2 = time.perf_counter()
 out["force_first_s"] = (t1 - t0) - (t2 - t1)
 t0 = time.perf_counter(); k.element_tangents(q); t1 = time.perf_counter(); k.element_tangents(q)
@@ -65,19 +68,19 @@ out["tangent_first_s"] = (t1 - t0) - (t2 - t1)
 out["ready_s"] = time.perf_counter() - t_start
 g2 = case.geometry.__class__(**{{**case.geometry.__dict__, "sections": {sections} + 3}})
 mesh2 = blade_mesh(g2)
-k2 = ThinPlateKernels(mesh2, MaterialConfig(E=2e10, nu=0.3, rho=1900.0, thickness=0.02), 4)
+k2 = ThinPlateKernels(mesh2, MaterialConfig(E=2e10, nu=0.3, rho=1900.0, thickness=0.02), 4, **kw)
 t0 = time.perf_counter(); k2.gradient(mesh2.nodes.reshape(-1)); k2.element_tangents(mesh2.nodes.reshape(-1))
 out["second_model_s"] = time.perf_counter() - t0
-k3 = ThinPlateKernels(mesh2, case.material, 5)
+k3 = ThinPlateKernels(mesh2, case.material, 5, **kw)
 t0 = time.perf_counter(); k3.gradient(mesh2.nodes.reshape(-1)); k3.element_tangents(mesh2.nodes.reshape(-1))
 out["gauss5_model_s"] = time.perf_counter() - t0
 print("RESULT " + json.dumps(out))
 '''
 
 
-def probe(cache: str, sections: int, previous: bool) -> dict:
-    code = PROBE.format(root=str(ROOT), baselines=str(HERE / "baselines"), previous=previous,
-                        sections=sections)
+def probe(cache: str, sections: int, variant: str) -> dict:
+    code = PROBE.format(root=str(ROOT), baselines=str(HERE / "baselines"), previous=variant == "previous",
+                        sections=sections, variant=variant)
     env = dict(os.environ, TI_OFFLINE_CACHE_FILE_PATH=cache)
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT)
@@ -102,19 +105,21 @@ def cli_run(cache: str, out_dir: str) -> float:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--kernels", choices=("both", "current", "previous"), default="both")
+    ap.add_argument("--kernels", choices=("both", "all", "current", "previous", "unrolled", "compact"),
+                    default="both")
     ap.add_argument("--sections", type=int, default=4, help="blade sections of the first model (default 4)")
     ap.add_argument("--cli", action="store_true", help="also time `ancf-blade run` cold and warm")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
     args = ap.parse_args(argv)
-    versions = ("previous", "current") if args.kernels == "both" else (args.kernels,)
+    versions = {"both": ("previous", "current"), "all": ("previous", "unrolled", "compact")}.get(
+        args.kernels, (args.kernels,))
     results = {"machine": {"cpus": os.cpu_count(), "load_avg": os.getloadavg()}, "runs": {}}
     rows = []
     for version in versions:
         with tempfile.TemporaryDirectory(prefix="ticache_") as cache:
-            r = {"cold": probe(cache, args.sections, version == "previous"),
-                 "warm": probe(cache, args.sections, version == "previous"),
-                 "warm_other_shape": probe(cache, args.sections + 7, version == "previous")}
+            r = {"cold": probe(cache, args.sections, version),
+                 "warm": probe(cache, args.sections, version),
+                 "warm_other_shape": probe(cache, args.sections + 7, version)}
         results["runs"][version] = r
         for name, v in r.items():
             rows.append((version, name, v["force_first_s"], v["tangent_first_s"], v["second_model_s"],

@@ -100,6 +100,31 @@ def main(argv=None) -> int:
     k_ord.element_tangents(q_full)
     res["force_call_ordinary"] = best(lambda: k_ord.gradient(q_full), args.repeats)
     res["tangent_call_ordinary"] = best(lambda: k_ord.element_tangents(q_full), max(args.repeats // 4, 5))
+    k_unr = thin_plate.ThinPlateKernels(model.mesh, model.section, model.gauss, unroll=not k.unroll)
+    k_unr.gradient(q_full)
+    k_unr.element_tangents(q_full)
+    other = "unrolled" if k_unr.unroll else "compact"
+    res[f"force_call_{other}"] = best(lambda: k_unr.gradient(q_full), args.repeats)
+    res[f"tangent_call_{other}"] = best(lambda: k_unr.element_tangents(q_full), max(args.repeats // 4, 5))
+    res["default_variant"] = "unrolled" if k.unroll else "compact"
+
+    # the two variants per element, bound launches, on plate strips of growing size (where the
+    # default switches: thin_plate.UNROLL_MIN_ELEMENTS)
+    from ancf_taichi.geometry.plate import plate_mesh
+
+    res["variants_per_size"] = []
+    for nx in (8, 32, 128, 512):
+        mesh = plate_mesh(10.0, 1.0, nx, 2, clamp="x_min")
+        row = {"n_elements": mesh.n_elements}
+        qs = mesh.nodes.reshape(-1) * 1.0001
+        for unroll in (False, True):
+            kv = thin_plate.ThinPlateKernels(mesh, case.material, 4, unroll=unroll)
+            kv.gradient(qs)
+            kv.element_tangents(qs)
+            name = "unrolled" if unroll else "compact"
+            row[f"force_{name}"] = best(lambda: kv.gradient(qs), max(5, args.repeats // 10), 3)["best"]
+            row[f"tangent_{name}"] = best(lambda: kv.element_tangents(qs), max(3, args.repeats // 40), 1)["best"]
+        res["variants_per_size"].append(row)
 
     # HHT step on the 8-element strip (the Exudyn comparison's plate), matrix reused
     from ancf_taichi.config import Case
@@ -120,13 +145,19 @@ def main(argv=None) -> int:
     print(f"threads {args.threads}, {res['n_elements']} elements, ready in {ready:.2f} s")
     print(f"{'measure':>22} | {'wall (us)':>10} | {'cpu (us)':>10} | {'x trivial (wall)':>16}")
     floor = res["trivial_launch"]["best"]
-    for name in ("trivial_launch", "force_call", "force_call_ordinary", "force_kernel", "tangent_call",
-                 "tangent_call_ordinary"):
+    print(f"(force_call, tangent_call: the default {res['default_variant']} kernels, bound launches)")
+    for name in ("trivial_launch", "force_call", "force_call_ordinary", f"force_call_{other}", "force_kernel",
+                 "tangent_call", "tangent_call_ordinary", f"tangent_call_{other}"):
         r = res[name]
         print(f"{name:>22} | {r['best'] * 1e6:10.1f} | {r['cpu_best'] * 1e6:10.1f} | {r['best'] / floor:16.2f}")
     hs = res["hht_step"].get("reused", {})
     if hs:
         print(f"{'hht_step (8x1 plate)':>22} | {hs['best'] * 1e6:10.1f} | {hs.get('cpu_best', float('nan')) * 1e6:10.1f} |")
+    print(f"\n{'elements':>9} | {'force compact':>14} | {'force unrolled':>14} | {'tangent compact':>15} | "
+          f"{'tangent unrolled':>16}   (us per call, bound launches)")
+    for row in res["variants_per_size"]:
+        print(f"{row['n_elements']:9d} | {row['force_compact'] * 1e6:14.1f} | {row['force_unrolled'] * 1e6:14.1f} | "
+              f"{row['tangent_compact'] * 1e6:15.1f} | {row['tangent_unrolled'] * 1e6:16.1f}")
     print(f"load average {os.getloadavg()}")
     from ancf_taichi.io.results import write_json
 

@@ -194,6 +194,7 @@ def test_kernels_compile_once_for_every_mesh_and_material(models):
     other = Model(plate_mesh(2.0, 0.7, 5, 3, clamp="x_min"), steel, gauss=m.gauss)
     other.stiffness(other.q0 + 1e-3)
     other.elastic_force(other.q0 + 1e-3)
+    assert other.kernels.unroll == m.kernels.unroll  # both below UNROLL_MIN_ELEMENTS: the same variant
     assert counts() == before
 
 

@@ -70,3 +70,19 @@ def test_switched_off_bound_launch_is_an_ordinary_call(model, monkeypatch):
     f_off = k_off.gradient(q)
     assert not k_off._force_launch.bound
     np.testing.assert_array_equal(f_off, model.kernels.gradient(q))
+
+
+def test_compact_and_unrolled_kernels_agree(model):
+    """The two kernel variants (run-time or unrolled loops over the nodal vectors) are the same sums."""
+    from ancf_taichi.element.thin_plate import ThinPlateKernels
+
+    q = _perturbed(model, 7)
+    compact = ThinPlateKernels(model.mesh, model.section, model.gauss, unroll=False)
+    unrolled = ThinPlateKernels(model.mesh, model.section, model.gauss, unroll=True)
+    assert model.kernels.unroll is False  # 6 elements: below UNROLL_MIN_ELEMENTS
+    f_c, f_u = compact.gradient(q), unrolled.gradient(q)
+    np.testing.assert_allclose(f_c, f_u, rtol=0, atol=1e-12 * np.abs(f_u).max())
+    assert compact.strain_energy(q) == pytest.approx(unrolled.strain_energy(q), rel=1e-13)
+    for scheme in ("forward", "central"):
+        K_c, K_u = compact.element_tangents(q, scheme), unrolled.element_tangents(q, scheme)
+        np.testing.assert_allclose(K_c, K_u, rtol=0, atol=1e-9 * np.abs(K_u).max())

@@ -53,6 +53,10 @@ log = logging.getLogger(__name__)
 N_COORD = 36  # coordinates per element
 N_VEC = 12  # nodal vectors per element
 N_GEO = 10  # per-Gauss-point reference data: R_x (3), R_y (3), B_xx, B_yy, B_xy, w sqrt(det A) a b
+# Meshes with fewer elements use the compact kernels (run-time loops over the nodal vectors): slower per
+# element, but a fraction of the unrolled kernels' per-process front end and code generation, which is
+# what a small model's run costs (docs/performance.md, "Small models")
+UNROLL_MIN_ELEMENTS = 32
 
 _nd_1 = ti.types.ndarray(ndim=1)  # q, q0, force (n_dofs,); We (n_elem,)
 _nd_2 = ti.types.ndarray(ndim=2)  # size (n_elem, 2); fe, fbase (n_elem, 36)
@@ -230,27 +234,31 @@ def _point(geo, Sg, ia, ib, ux, uy, rxx, ryy, rxy):
 
 @ti.func
 def _element_force(e, qe, ue, a, b, tab: ti.template(), geo: ti.template(), stiff: ti.template(),
-                   n_gp: ti.template()):
+                   n_gp: ti.template(), unroll: ti.template()):
     """(36-vector force dU_e/dq_e, energy U_e) of element e at the scaled coordinates (qe, ue)."""
     ia = 1.0 / a
     ib = 1.0 / b
     acc = ti.Vector.zero(float, N_COORD)
     We = 0.0
     for g in range(n_gp):
-        ux, uy, rxx, ryy, rxy = _interpolate(tab, g, qe, ue, ia, ib, True)
+        ux, uy, rxx, ryy, rxy = _interpolate(tab, g, qe, ue, ia, ib, unroll)
         Px, Py, Mxx, Myy, Mxy, W = _point(geo[e, g], stiff[e, g], ia, ib, ux, uy, rxx, ryy, rxy)
         We += W
-        _scatter_point(tab, g, acc, Px, Py, Mxx, Myy, Mxy)
-    _scale_rows(acc, a, b)
+        _scatter_point(tab, g, acc, Px, Py, Mxx, Myy, Mxy, unroll)
+    _scale_rows(acc, a, b, unroll)
     return acc, We
 
 
 @ti.func
-def _scatter_point(tab: ti.template(), g, acc: ti.template(), Px, Py, Mxx, Myy, Mxy):
-    """acc_k += Px Nh_k,xi + Py Nh_k,eta + ... over the 12 nodal vectors (before the s_k factors),
-    unrolled (the accumulator stays in registers)."""
-    for k in ti.static(range(N_VEC)):
-        _scatter_k(tab, g, k, acc, Px, Py, Mxx, Myy, Mxy)
+def _scatter_point(tab: ti.template(), g, acc: ti.template(), Px, Py, Mxx, Myy, Mxy, unroll: ti.template()):
+    """acc_k += Px Nh_k,xi + Py Nh_k,eta + ... over the 12 nodal vectors (before the s_k factors);
+    unrolled, the accumulator stays in registers."""
+    if ti.static(unroll):
+        for k in ti.static(range(N_VEC)):
+            _scatter_k(tab, g, k, acc, Px, Py, Mxx, Myy, Mxy)
+    else:
+        for k in range(N_VEC):
+            _scatter_k(tab, g, k, acc, Px, Py, Mxx, Myy, Mxy)
 
 
 @ti.func
@@ -262,10 +270,14 @@ def _scatter_k(tab: ti.template(), g, k, acc: ti.template(), Px, Py, Mxx, Myy, M
 
 
 @ti.func
-def _scale_rows(acc: ti.template(), a, b):
-    """The gradient factors s_k = [1, a, b] of the element-force rows (unrolled)."""
-    for k in ti.static(range(N_VEC)):
-        _scale_row_k(k, a, b, acc)
+def _scale_rows(acc: ti.template(), a, b, unroll: ti.template()):
+    """The gradient factors s_k = [1, a, b] of the element-force rows."""
+    if ti.static(unroll):
+        for k in ti.static(range(N_VEC)):
+            _scale_row_k(k, a, b, acc)
+    else:
+        for k in range(N_VEC):
+            _scale_row_k(k, a, b, acc)
 
 
 @ti.func
@@ -278,18 +290,24 @@ def _scale_row_k(k, a, b, acc: ti.template()):
 @ti.kernel
 def force_gather(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_tab, geo: _nd_geo,
                  stiff: _nd_stiff, node_ptr: _nd_i32, node_slot: _nd_i32, fe: _nd_2,
-                 force: _nd_1, We: _nd_1, n_gp: ti.template()):
+                 force: _nd_1, We: _nd_1, n_gp: ti.template(), unroll: ti.template()):
     """Race-free elastic force dU/dq: element forces into fe, then every node sums its elements' rows in
     slot order; element energies into We (summed by numpy in element order). Bit-for-bit reproducible."""
+    ti.loop_config(serialize=not unroll)  # the compact variant (small meshes): one thread
     for e in range(conn.shape[0]):
         a = size[e, 0]
         b = size[e, 1]
-        qe, ue = _gather(q, q0, conn, e, a, b, True)
-        acc, W = _element_force(e, qe, ue, a, b, tab, geo, stiff, n_gp)
-        for k in ti.static(range(N_VEC)):  # static (12 x 3, each under Taichi's unrolling warning
-            for c in ti.static(range(3)):  # limit of 32): acc stays in registers
-                fe[e, 3 * k + c] = acc[3 * k + c]
+        qe, ue = _gather(q, q0, conn, e, a, b, unroll)
+        acc, W = _element_force(e, qe, ue, a, b, tab, geo, stiff, n_gp, unroll)
+        if ti.static(unroll):
+            for k in ti.static(range(N_VEC)):  # static (12 x 3, each under Taichi's unrolling warning
+                for c in ti.static(range(3)):  # limit of 32): acc stays in registers
+                    fe[e, 3 * k + c] = acc[3 * k + c]
+        else:
+            for i in range(N_COORD):
+                fe[e, i] = acc[i]
         We[e] = W
+    ti.loop_config(serialize=not unroll)  # the compact variant (small meshes): one thread
     for n in range(node_ptr.shape[0] - 1):
         f = ti.Vector.zero(float, 9)
         for p in range(node_ptr[n], node_ptr[n + 1]):
@@ -304,13 +322,14 @@ def force_gather(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_tab,
 
 @ti.kernel
 def force_atomic(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_tab, geo: _nd_geo,
-                 stiff: _nd_stiff, force: _nd_1, We: _nd_1, n_gp: ti.template()):
+                 stiff: _nd_stiff, force: _nd_1, We: _nd_1, n_gp: ti.template(), unroll: ti.template()):
     """Elastic force with atomic adds into ``force`` (passed zeroed); the last bits vary between runs."""
+    ti.loop_config(serialize=not unroll)  # the compact variant (small meshes): one thread
     for e in range(conn.shape[0]):
         a = size[e, 0]
         b = size[e, 1]
-        qe, ue = _gather(q, q0, conn, e, a, b, True)
-        acc, W = _element_force(e, qe, ue, a, b, tab, geo, stiff, n_gp)
+        qe, ue = _gather(q, q0, conn, e, a, b, unroll)
+        acc, W = _element_force(e, qe, ue, a, b, tab, geo, stiff, n_gp, unroll)
         for k in ti.static(range(N_VEC)):  # static: acc stays in registers
             d = 9 * conn[e, k // 3] + 3 * (k % 3)
             for c in ti.static(range(3)):
@@ -321,12 +340,13 @@ def force_atomic(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_tab,
 @ti.kernel
 def tangent_columns(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_tab, geo: _nd_geo,
                     stiff: _nd_stiff, interp: _nd_interp, fbase: _nd_2, Ke: _nd_3,
-                    rel: float, central: ti.i32, n_gp: ti.template()):
+                    rel: float, central: ti.i32, n_gp: ti.template(), unroll: ti.template()):
     """Element Hessians K_e = d2U_e/dq_e^2 (n_elem, 36, 36) by finite differences of the element force."""
     # 1. per element: the interpolants of the unperturbed state at every Gauss point (run-time loops:
     #    compiled in a fraction of the unrolled version's time, run once per tangent). The unperturbed
     #    element forces fbase (forward differences) are the force kernel's element blocks, computed by
     #    the caller (a copy of the element force here doubled the kernel's compile time)
+    ti.loop_config(serialize=not unroll)  # the compact variant (small meshes): one thread
     for e in range(conn.shape[0]):
         a = size[e, 0]
         b = size[e, 1]
@@ -344,6 +364,7 @@ def tangent_columns(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_t
     #    multiply-adds per Gauss point, not a gather and 180. Each thread owns column j of K_e, in a
     #    local 36-vector: no atomics. The scatter over the 12 nodal vectors is unrolled (the column
     #    stays in registers).
+    ti.loop_config(serialize=not unroll)  # the compact variant (small meshes): one thread
     for e, j in ti.ndrange(conn.shape[0], N_COORD):
         a = size[e, 0]
         b = size[e, 1]
@@ -371,15 +392,19 @@ def tangent_columns(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_t
                 ryy = ti.Vector([p[9], p[10], p[11]]) + (t[3] * ib * ib) * ec
                 rxy = ti.Vector([p[12], p[13], p[14]]) + (t[4] * ia * ib) * ec
                 Px, Py, Mxx, Myy, Mxy, W = _point(geo[e, g], stiff[e, g], ia, ib, ux, uy, rxx, ryy, rxy)
-                _scatter_point(tab, g, acc, Px, Py, Mxx, Myy, Mxy)
+                _scatter_point(tab, g, acc, Px, Py, Mxx, Myy, Mxy, unroll)
             col += sign * acc
-        _scale_rows(col, a, b)
+        _scale_rows(col, a, b, unroll)
         # 3. the difference quotient of column j: (f(+h) - f(0)) / h or (f(+h) - f(-h)) / (2 h)
         base = 1.0 - central  # fbase enters forward differences only
         inv = 1.0 / ((1.0 + central) * h)
-        for k2 in ti.static(range(N_VEC)):
-            for c in ti.static(range(3)):
-                i = 3 * k2 + c
+        if ti.static(unroll):
+            for k2 in ti.static(range(N_VEC)):
+                for c in ti.static(range(3)):
+                    i = 3 * k2 + c
+                    Ke[e, i, j] = (col[i] - base * fbase[e, i]) * inv
+        else:
+            for i in range(N_COORD):
                 Ke[e, i, j] = (col[i] - base * fbase[e, i]) * inv
 
 
@@ -405,14 +430,20 @@ class ThinPlateKernels:
         then each node sums its elements' entries in a fixed order, so the force is bit-for-bit the same
         on every run and thread count. "atomic": each element adds its entries with atomic adds (the
         order, and so the last bits, vary between runs). docs/performance.md measures both.
+    unroll : bool, optional
+        The kernel variant: unrolled loops over the 12 nodal vectors (the element's vectors stay in
+        registers: the fast one per element) or compact run-time loops (about 1.7x slower per element,
+        a fraction of the per-process start-up). Default: unrolled from ``UNROLL_MIN_ELEMENTS`` elements.
     """
 
     ASSEMBLY = ("gather", "atomic")
 
-    def __init__(self, mesh, material, gauss: int = 4, assembly: str = "gather"):
+    def __init__(self, mesh, material, gauss: int = 4, assembly: str = "gather", unroll: bool | None = None):
         self.gauss = check_int("gauss", gauss, 2, 10)
         self.assembly = check_choice("assembly", assembly, self.ASSEMBLY)
         self.n_elem = ne = mesh.n_elements
+        # the kernel variant: unrolled (fast per element) or compact (a fraction of the start-up)
+        self.unroll = bool(ne >= UNROLL_MIN_ELEMENTS) if unroll is None else bool(unroll)
         self.n_gp = ng = self.gauss**2
         self.n_dofs = mesh.n_dofs
         self.n_nodes = mesh.n_nodes
@@ -448,9 +479,10 @@ class ThinPlateKernels:
         common = (self._q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff)
         if self.assembly == "gather":
             self._force_launch = BoundLaunch(force_gather, *common, self._node_ptr, self._node_slot,
-                                             self._fe, self._force, self._We, ng, bind=self.host_arrays)
+                                             self._fe, self._force, self._We, ng, self.unroll,
+                                             bind=self.host_arrays)
         else:
-            self._force_launch = BoundLaunch(force_atomic, *common, self._force, self._We, ng,
+            self._force_launch = BoundLaunch(force_atomic, *common, self._force, self._We, ng, self.unroll,
                                              bind=self.host_arrays)
         self._tangent_launch = None  # made on the first tangent, with its work arrays
         self.compile_times: dict = {}
@@ -511,9 +543,9 @@ class ThinPlateKernels:
         ``gradient``; the benchmarks time this one beside it."""
         common = (q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff)
         if self.assembly == "gather":
-            force_gather(*common, self._node_ptr, self._node_slot, self._fe, force, We, self.n_gp)
+            force_gather(*common, self._node_ptr, self._node_slot, self._fe, force, We, self.n_gp, self.unroll)
         else:
-            force_atomic(*common, force, We, self.n_gp)
+            force_atomic(*common, force, We, self.n_gp, self.unroll)
 
     def gradient(self, q_full: np.ndarray) -> np.ndarray:
         """(n_dofs,) dU/dq at the full coordinates q (the elastic force is its negative).
@@ -555,13 +587,13 @@ class ThinPlateKernels:
             self._tangent_launch = BoundLaunch(
                 tangent_columns, self._q, self._q0, self._conn, self._size, self._tab, self._geo,
                 self._stiff, self._interp, self._fe, self._Ke, float(rel_step), central, self.n_gp,
-                bind=self.host_arrays)
+                self.unroll, bind=self.host_arrays)
             self._base_launch = self._force_launch
             if self.assembly == "atomic":  # the element blocks come from the gather kernel
                 self._base_launch = BoundLaunch(
                     force_gather, self._q, self._q0, self._conn, self._size, self._tab, self._geo,
                     self._stiff, self._node_ptr, self._node_slot, self._fe, np.zeros_like(self._force),
-                    np.zeros_like(self._We), self.n_gp, bind=self.host_arrays)
+                    np.zeros_like(self._We), self.n_gp, self.unroll, bind=self.host_arrays)
         self._tangent_launch.set_scalar(10, float(rel_step))
         self._tangent_launch.set_scalar(11, central)
         self._timed("tangent", self._run_tangent, central)
@@ -579,9 +611,9 @@ class ThinPlateKernels:
         if not central:
             force_gather(q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff, self._node_ptr,
                          self._node_slot, self._fe, np.empty(self.n_dofs, dtype=self.np_float),
-                         np.empty(self.n_elem, dtype=self.np_float), self.n_gp)
+                         np.empty(self.n_elem, dtype=self.np_float), self.n_gp, self.unroll)
         tangent_columns(q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff, self._interp,
-                        self._fe, Ke, float(rel_step), int(central), self.n_gp)
+                        self._fe, Ke, float(rel_step), int(central), self.n_gp, self.unroll)
 
 
 def _default_fp_is_f32() -> bool:

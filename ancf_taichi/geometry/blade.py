@@ -211,11 +211,11 @@ def _check_and_impose_ties(nodes: np.ndarray, ties: tuple, chord: float) -> None
 
 def _element_at_chord_fraction(upper: Skin, x_target: float) -> tuple[int, float]:
     """(element, local x) on the upper skin (table convention = stored) where the root abscissa is
-    x_target (m): the first crossing along the Hermite edge curves, refined by Brent's method. An abscissa
-    at or before the LE gives the LE, one beyond the TE node's gives the TE.
+    x_target (m): the first crossing along the Hermite edge curves, refined by bisection (the crossing is
+    bracketed on a 1/256 sub-interval; bisection, not scipy.optimize, whose import alone cost more than
+    the default case's whole mesh set-up). An abscissa at or before the LE gives the LE, one beyond the
+    TE node's gives the TE.
     """
-    from scipy.optimize import brentq
-
     if x_target <= upper.r[0, 0]:
         return 0, 0.0
     for i in range(upper.n_elements):
@@ -227,8 +227,16 @@ def _element_at_chord_fraction(upper: Skin, x_target: float) -> tuple[int, float
             k = int(hit[0])
             if k == 0:
                 return i, 0.0
-            x_local = brentq(lambda s: upper.curve(i, s)[0, 0] - x_target, xs[k - 1], xs[k], xtol=1e-14)
-            return i, float(x_local)
+            lo, hi = float(xs[k - 1]), float(xs[k])  # f(lo) < 0 <= f(hi)
+            while hi - lo > 1e-14 * max(a, 1.0):
+                mid = 0.5 * (lo + hi)
+                if mid <= lo or mid >= hi:  # the interval is down to adjacent floats
+                    break
+                if upper.curve(i, mid)[0, 0] - x_target >= 0.0:
+                    hi = mid
+                else:
+                    lo = mid
+            return i, 0.5 * (lo + hi)
     return upper.n_elements - 1, float(upper.length[-1])
 
 
