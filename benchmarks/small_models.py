@@ -4,10 +4,14 @@
 In one process (warm offline cache assumed; run it twice on a fresh machine), side by side:
 
 * ``trivial_launch``      - a kernel with one ndarray argument that writes one number (the floor);
-* ``force_call``          - ``ThinPlateKernels.gradient`` on the default 6-element blade (q in, force out);
-* ``force_kernel``        - the force kernel alone (``launch_force``) on the same model;
-* ``force_kernel_numpy``  - the same launch with the per-mesh data passed as numpy arrays instead of
-                            Taichi ndarrays (the alternative for the constant arguments);
+* ``force_call``          - ``ThinPlateKernels.gradient`` on the default 6-element blade (q in, force out),
+                            its launch bound once (ancf_taichi/launch.py);
+* ``force_call_ordinary`` - the same call with bound launches switched off (``ANCF_TAICHI_BOUND_LAUNCH=0``:
+                            per-mesh data as Taichi ndarrays, an ordinary kernel call per launch, as
+                            before issue 17);
+* ``force_kernel``        - an ordinary launch of the force kernel alone (``launch_force``) on the
+                            caller's numpy arrays;
+* ``tangent_call``        - ``ThinPlateKernels.element_tangents`` (bound), and ``tangent_call_ordinary``;
 * ``hht_step``            - one HHT-alpha step with the Newton matrix reused, 8-element plate (the
                             10 m x 1 m x 0.05 m steel strip of benchmarks/exudyn_plate.py), from
                             ``ancf_taichi.solvers.hht`` internals as benchmarks/run.py measures it;
@@ -84,16 +88,43 @@ def main(argv=None) -> int:
     res["force_call"] = best(lambda: k.gradient(q_full), args.repeats)
     qv = np.ascontiguousarray(q_full)
     fv, wv = np.zeros_like(qv), np.empty(k.n_elem)
+    from ancf_taichi.launch import ENV_SWITCH
     res["force_kernel"] = best(lambda: (k.launch_force(qv, fv, wv), ti.sync()), args.repeats)
-    consts = [a.to_numpy() for a in (k._q0, k._conn, k._size, k._tab, k._geo, k._stiff, k._node_ptr,
-                                     k._node_slot, k._fe)]
-    thin_plate.force_gather(qv, *consts[:8], consts[8], fv, wv, k.n_gp)
+    res["tangent_call"] = best(lambda: k.element_tangents(q_full), max(args.repeats // 4, 5))
+    os.environ[ENV_SWITCH] = "0"  # the same kernels, every launch an ordinary call (the previous path)
+    try:
+        k_ord = thin_plate.ThinPlateKernels(model.mesh, model.section, model.gauss)
+    finally:
+        del os.environ[ENV_SWITCH]
+    k_ord.gradient(q_full)
+    k_ord.element_tangents(q_full)
+    res["force_call_ordinary"] = best(lambda: k_ord.gradient(q_full), args.repeats)
+    res["tangent_call_ordinary"] = best(lambda: k_ord.element_tangents(q_full), max(args.repeats // 4, 5))
+    k_unr = thin_plate.ThinPlateKernels(model.mesh, model.section, model.gauss, unroll=not k.unroll)
+    k_unr.gradient(q_full)
+    k_unr.element_tangents(q_full)
+    other = "unrolled" if k_unr.unroll else "compact"
+    res[f"force_call_{other}"] = best(lambda: k_unr.gradient(q_full), args.repeats)
+    res[f"tangent_call_{other}"] = best(lambda: k_unr.element_tangents(q_full), max(args.repeats // 4, 5))
+    res["default_variant"] = "unrolled" if k.unroll else "compact"
 
-    def numpy_launch():
-        thin_plate.force_gather(qv, *consts[:8], consts[8], fv, wv, k.n_gp)
-        ti.sync()
+    # the two variants per element, bound launches, on plate strips of growing size (where the
+    # default switches: thin_plate.UNROLL_MIN_ELEMENTS)
+    from ancf_taichi.geometry.plate import plate_mesh
 
-    res["force_kernel_numpy"] = best(numpy_launch, args.repeats)
+    res["variants_per_size"] = []
+    for nx in (8, 32, 128, 512):
+        mesh = plate_mesh(10.0, 1.0, nx, 2, clamp="x_min")
+        row = {"n_elements": mesh.n_elements}
+        qs = mesh.nodes.reshape(-1) * 1.0001
+        for unroll in (False, True):
+            kv = thin_plate.ThinPlateKernels(mesh, case.material, 4, unroll=unroll)
+            kv.gradient(qs)
+            kv.element_tangents(qs)
+            name = "unrolled" if unroll else "compact"
+            row[f"force_{name}"] = best(lambda: kv.gradient(qs), max(5, args.repeats // 10), 3)["best"]
+            row[f"tangent_{name}"] = best(lambda: kv.element_tangents(qs), max(3, args.repeats // 40), 1)["best"]
+        res["variants_per_size"].append(row)
 
     # HHT step on the 8-element strip (the Exudyn comparison's plate), matrix reused
     from ancf_taichi.config import Case
@@ -114,12 +145,19 @@ def main(argv=None) -> int:
     print(f"threads {args.threads}, {res['n_elements']} elements, ready in {ready:.2f} s")
     print(f"{'measure':>22} | {'wall (us)':>10} | {'cpu (us)':>10} | {'x trivial (wall)':>16}")
     floor = res["trivial_launch"]["best"]
-    for name in ("trivial_launch", "force_call", "force_kernel", "force_kernel_numpy"):
+    print(f"(force_call, tangent_call: the default {res['default_variant']} kernels, bound launches)")
+    for name in ("trivial_launch", "force_call", "force_call_ordinary", f"force_call_{other}", "force_kernel",
+                 "tangent_call", "tangent_call_ordinary", f"tangent_call_{other}"):
         r = res[name]
         print(f"{name:>22} | {r['best'] * 1e6:10.1f} | {r['cpu_best'] * 1e6:10.1f} | {r['best'] / floor:16.2f}")
     hs = res["hht_step"].get("reused", {})
     if hs:
         print(f"{'hht_step (8x1 plate)':>22} | {hs['best'] * 1e6:10.1f} | {hs.get('cpu_best', float('nan')) * 1e6:10.1f} |")
+    print(f"\n{'elements':>9} | {'force compact':>14} | {'force unrolled':>14} | {'tangent compact':>15} | "
+          f"{'tangent unrolled':>16}   (us per call, bound launches)")
+    for row in res["variants_per_size"]:
+        print(f"{row['n_elements']:9d} | {row['force_compact'] * 1e6:14.1f} | {row['force_unrolled'] * 1e6:14.1f} | "
+              f"{row['tangent_compact'] * 1e6:15.1f} | {row['tangent_unrolled'] * 1e6:16.1f}")
     print(f"load average {os.getloadavg()}")
     from ancf_taichi.io.results import write_json
 

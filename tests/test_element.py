@@ -84,7 +84,7 @@ def test_element_fd_tangent_matches_global_fd_of_force(models, scheme, tol):
     m = models["sphere"]
     q = deformed(m, 0.01)
     Ke = m.kernels.element_tangents(q, scheme)
-    from ancf_taichi.element.thin_plate import TangentAssembler
+    from ancf_taichi.element.assembly import TangentAssembler
 
     K = TangentAssembler(m.mesh.element_dofs(), m.n_dofs).assemble(Ke).toarray()
     np.testing.assert_allclose(K, K.T, rtol=0, atol=1e-12 * np.abs(K).max())
@@ -194,6 +194,7 @@ def test_kernels_compile_once_for_every_mesh_and_material(models):
     other = Model(plate_mesh(2.0, 0.7, 5, 3, clamp="x_min"), steel, gauss=m.gauss)
     other.stiffness(other.q0 + 1e-3)
     other.elastic_force(other.q0 + 1e-3)
+    assert other.kernels.unroll == m.kernels.unroll  # both below UNROLL_MIN_ELEMENTS: the same variant
     assert counts() == before
 
 
