@@ -1,0 +1,475 @@
+"""The ANCF shell mesh of a windIO blade: skin, trailing-edge panel and shear webs (pure numpy).
+
+Theory and choices: docs/windio.md ("The ANCF shell mesh"). In short:
+
+Frame and planform
+    Blade-root frame of the file: z along the pitch axis, x to the suction side, y to the TE. The
+    section at span position s (windIO's non-dimensional arc along the reference axis) lies in the plane
+    normal to z through the reference-axis point p(s) (prebend, sweep: a translation of the section):
+    with chord c, twist theta (positive towards feather, the leading edge turned upwind, -x), pitch-axis
+    offset o (LE to the reference axis along the chord) and an airfoil point (xa, ya) in chord units,
+    chordwise u = c xa - o, normal v = c ya (+ section_offset_x), and
+    r = p + [v cos(theta) + u sin(theta), -v sin(theta) + u cos(theta), 0].
+    Chord, twist, offsets and the reference axis are PCHIP interpolants of the file's grids.
+
+Element coordinates
+    x runs around the section from the pressure-side TE corner over the LE to the suction-side TE
+    corner (so n = r_x x r_y points out of the blade), y is the arc length S along the reference axis.
+    A column of nodes i sits at non-dimensional surface arc nd_i(s) at every station; its element
+    coordinate X_i is fixed (cumulative mean element arc lengths), so each element keeps (a, b) on all
+    its edges. r_x = dr/dnd * dnd/dX, with nd(X) the PCHIP through the column positions of that station
+    (C1 at the nodes); r_y = dr/dS at fixed X by central differences of the surface.
+
+Region boundaries and nodes
+    The keypoints of a station are the layer edges (start/end arcs of the shell layers) and the web
+    attachments, sorted; coincident ones (zero-width regions at the root or tip) are spread to at least
+    ``min_gap`` of the arc. Each interval between keypoints gets a fixed number of elements (from its
+    mean width along the span and the element count around the section), so every element lies in one
+    region: one ply stack.
+
+Trailing edge
+    A flat TE panel (one element) from the suction-side corner to the pressure-side corner, tied to the
+    skin by r and r_y (components 0-2, 6-8) and bonded (mesh.junctions): a flatback with corners. Where
+    the file's TE gap is below ``te_min_width`` chords (sharp trailing edges, the circular root) the
+    corners move onto the skin, symmetrically in nd, until the panel is that wide: the panel never
+    degenerates and the topology is the same at every station.
+
+Webs
+    Flat plates between their two attachment points (the skin node columns of the web's keypoints) on
+    the stations where the web's layers have thickness; their edge nodes are separate nodes tied to
+    the skin nodes (r, r_y) and bonded to the skin element that starts at the attachment column.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+from scipy.optimize import brentq
+
+from ..errors import InputError, check_int, check_range
+from .airfoil_sections import AirfoilBlend, CoordinateAirfoil
+from .airfoil_sections import point_curve_distance as point_curve_distance_2d
+from .mesh import Mesh, Tie
+
+log = logging.getLogger(__name__)
+
+EDGE_TIE_COMPONENTS = (0, 1, 2, 6, 7, 8)  # r, r_y: the junction edge runs along the span
+FD_STEP = 1e-5  # in s, for r_y
+PART_IDS = {"skin": 0, "te_panel": 1}  # webs: 2, 3, ... in the file's order
+
+
+@dataclass(frozen=True)
+class WindioMeshOptions:
+    """Resolution and choices of the windIO mesh (``[geometry]`` keys of the same names)."""
+
+    sections: int = 20
+    elements_around: int = 32
+    element_size: float | None = None  # m, overrides elements_around when given
+    elements_per_web: int = 3
+    webs: bool = True
+    te_min_width: float = 0.002  # chord fractions
+    min_gap: float = 0.004  # nd arc
+    thickness_at: str = "centre"  # or "mean": layer thickness at the element centre / its span average
+
+    def __post_init__(self):
+        check_int("geometry.sections", self.sections, 1, 2000)
+        check_int("geometry.elements_around", self.elements_around, 4, 2000)
+        check_int("geometry.elements_per_web", self.elements_per_web, 1, 200)
+        check_range("geometry.te_min_width", self.te_min_width, 0.0, 0.2, lo_open=True)
+        check_range("geometry.min_gap", self.min_gap, 0.0, 0.05, lo_open=True)
+        if self.element_size is not None:
+            check_range("geometry.element_size", self.element_size, 0.0, 1e3, lo_open=True)
+        if self.thickness_at not in ("centre", "mean"):
+            raise InputError(f"geometry.thickness_at = {self.thickness_at!r} is not one of ['centre', 'mean']")
+
+
+def _pchip(grid, values):
+    grid, values = np.asarray(grid, float), np.asarray(values, float)
+    if grid.size < 2:
+        return lambda s: np.full(np.shape(s), values[0] if values.size else 0.0)
+    if grid.size == 2:
+        return lambda s: np.interp(s, grid, values)
+    return PchipInterpolator(grid, values, extrapolate=True)
+
+
+class BladeSurface:
+    """The outer surface of a windIO blade: points at (s, nd) in the blade-root frame (m)."""
+
+    def __init__(self, bd):
+        self.bd = bd
+        self.length = bd.length
+        self.axis = PchipInterpolator(bd.span_grid, bd.reference_axis, axis=0)
+        self.chord = _pchip(bd.chord.grid, bd.chord.values)
+        self.twist = _pchip(bd.twist.grid, bd.twist.values)
+        self.offset_y = _pchip(bd.section_offset_y.grid, bd.section_offset_y.values)
+        self.offset_x = _pchip(bd.section_offset_x.grid, bd.section_offset_x.values)
+        airfoils = [CoordinateAirfoil.from_points(a.name, a.x, a.y, a.rthick) for a in bd.airfoils]
+        self.blend = AirfoilBlend(airfoils, _pchip(bd.rthick.grid, bd.rthick.values))
+
+    def curve(self, s):
+        return self.blend.curve(s)
+
+    def to_blade(self, s: float, pts: np.ndarray, vector: bool = False) -> np.ndarray:
+        """(n, 3) blade-frame points (or vectors) of airfoil-frame (chord units) points (n, 2) at s."""
+        c, th = float(self.chord(s)), np.radians(float(self.twist(s)))
+        u = c * pts[:, 0] - (0.0 if vector else float(self.offset_y(s)))
+        v = c * pts[:, 1] + (0.0 if vector else float(self.offset_x(s)))
+        ct, st = np.cos(th), np.sin(th)
+        out = np.stack([v * ct + u * st, -v * st + u * ct, np.zeros_like(u)], axis=-1)
+        return out if vector else out + self.axis(s)[None, :]
+
+    def from_blade(self, s: float, r: np.ndarray) -> np.ndarray:
+        """Inverse of :meth:`to_blade`: (n, 2) airfoil-frame points (chord units) of blade points (n, 3)."""
+        c, th = float(self.chord(s)), np.radians(float(self.twist(s)))
+        d = r - self.axis(s)[None, :]
+        ct, st = np.cos(th), np.sin(th)
+        v = d[:, 0] * ct - d[:, 1] * st
+        u = d[:, 0] * st + d[:, 1] * ct
+        return np.stack([(u + float(self.offset_y(s))) / c, (v - float(self.offset_x(s))) / c], axis=-1)
+
+    def point(self, s: float, nd) -> np.ndarray:
+        return self.to_blade(s, self.curve(s).points(nd))
+
+    def d_dnd(self, s: float, nd) -> np.ndarray:
+        return self.to_blade(s, self.curve(s).tangent(nd), vector=True)
+
+    def te_cut(self, s: float, width: float) -> float:
+        """nd distance delta of the TE panel corners from the TE points: 0 where the TE gap is at least
+        ``width`` chords, else the delta at which |P(delta) - P(1 - delta)| = width chords."""
+        cv = self.curve(s)
+        if cv.te_gap >= width:
+            return 0.0
+        f = lambda d: float(np.hypot(*(cv.points(d)[0] - cv.points(1.0 - d)[0]))) - width
+        return brentq(f, 0.0, 0.25, xtol=1e-12)
+
+
+def _same(f, g, samples) -> bool:
+    return bool(np.max(np.abs(f(samples) - g(samples))) < 1e-6)
+
+
+class Keypoints:
+    """The region boundaries around the section as functions of s, and the node columns between them."""
+
+    def __init__(self, surface: BladeSurface, opt: WindioMeshOptions, webs: list):
+        self.surface, self.opt = surface, opt
+        bd = surface.bd
+        probe = np.linspace(0.0, 1.0, 101)
+        funcs, names = [], []
+
+        def add(dist, name):
+            if dist is None:
+                return None
+            f = _pchip(dist.grid, dist.values)
+            v = f(probe)
+            if np.all(v <= 1e-9) or np.all(v >= 1 - 1e-9):
+                return None  # the TE itself
+            for k, g in enumerate(funcs):
+                if _same(f, g, probe):
+                    return k
+            funcs.append(f)
+            names.append(name)
+            return len(funcs) - 1
+
+        self.layer_arcs = {}
+        for ly in bd.layers:
+            if ly.web is None:
+                self.layer_arcs[ly.name] = (ly.start_nd_arc, ly.end_nd_arc)
+                add(ly.start_nd_arc, f"{ly.name}.start")
+                add(ly.end_nd_arc, f"{ly.name}.end")
+        self.web_keys = {}
+        for w in webs:
+            self.web_keys[w.name] = (add(w.start_nd_arc, f"{w.name}.start"), add(w.end_nd_arc, f"{w.name}.end"))
+        self.funcs, self.names = funcs, names
+        self._arc = {ly: (_pchip(a.grid, a.values) if a is not None else (lambda s: 0.0),
+                          _pchip(b.grid, b.values) if b is not None else (lambda s: 1.0))
+                     for ly, (a, b) in self.layer_arcs.items()}
+        # element counts per interval from the mean physical widths
+        samples = np.linspace(0.0, 1.0, 21)
+        widths = np.array([np.diff(self.sorted_keypoints(s)[0]) * surface.curve(s).arc_length
+                           * float(surface.chord(s)) for s in samples])  # (21, n_int)
+        mean = widths.mean(axis=0)
+        if opt.element_size is not None:
+            n = np.maximum(1, np.ceil(mean / opt.element_size)).astype(int)
+        else:
+            n = np.maximum(1, np.round(opt.elements_around * mean / mean.sum())).astype(int)
+        self.per_interval = n
+        self.offsets = np.concatenate([[0], np.cumsum(n)])  # column of each keypoint (increasing nd)
+        self.mean_widths = mean
+
+    def sorted_keypoints(self, s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(nd (m,), ids (m,)) the keypoints at s in increasing nd, TE corners first and last (ids -1, -2),
+        spread to at least min_gap."""
+        delta = self.surface.te_cut(s, self.opt.te_min_width)
+        raw = np.array([float(f(s)) for f in self.funcs])
+        raw = np.clip(raw, delta, 1.0 - delta)
+        order = np.argsort(raw, kind="stable")
+        nd = np.concatenate([[delta], raw[order], [1.0 - delta]])
+        ids = np.concatenate([[-1], order, [-2]])
+        gap = self.opt.min_gap
+        for _ in range(50):
+            d = np.diff(nd)
+            bad = np.nonzero(d < gap * (1 - 1e-9))[0]
+            if bad.size == 0:
+                break
+            for k in bad:
+                mid = 0.5 * (nd[k] + nd[k + 1])
+                lo, hi = mid - 0.5 * gap, mid + 0.5 * gap
+                if k == 0:
+                    lo, hi = nd[0], nd[0] + gap
+                elif k + 1 == nd.size - 1:
+                    lo, hi = nd[-1] - gap, nd[-1]
+                nd[k], nd[k + 1] = lo, hi
+        return nd, ids
+
+    def columns(self, s: float) -> np.ndarray:
+        """(n_cols,) nd of the skin node columns at s, in element-x order (PS corner -> LE -> SS corner)."""
+        nd, _ = self.sorted_keypoints(s)
+        parts = [np.linspace(nd[k], nd[k + 1], n + 1)[:-1] for k, n in enumerate(self.per_interval)]
+        return np.concatenate(parts + [nd[-1:]])[::-1]
+
+    def column_of(self, s: float, key: int) -> int:
+        """The element-x column index of keypoint ``key`` at s."""
+        _, ids = self.sorted_keypoints(s)
+        rank = int(np.nonzero(ids == key)[0][0])
+        n_cols = int(self.offsets[-1]) + 1
+        return n_cols - 1 - int(self.offsets[rank])
+
+    def layers_at(self, s: float, nd: float) -> list[str]:
+        """Shell layers whose arc covers nd at s (file order)."""
+        out = []
+        for name, (fa, fb) in self._arc.items():
+            a, b = float(fa(s)), float(fb(s))
+            inside = (a <= nd <= b) if a <= b else (nd >= a or nd <= b)
+            if inside:
+                out.append(name)
+        return out
+
+
+def web_span_range(bd, web_name: str) -> tuple[float, float] | None:
+    """(s0, s1): the first and last grid positions where the web's layers have thickness."""
+    s_all = []
+    for ly in bd.layers:
+        if ly.web == web_name:
+            g = ly.thickness.grid[ly.thickness.values > 0]
+            s_all.extend(g.tolist())
+    if not s_all:
+        return None
+    return float(min(s_all)), float(max(s_all))
+
+
+def span_stations(n: int, ends: list[float]) -> np.ndarray:
+    """n + 1 stations in s, uniform, with the web ends moved onto the nearest interior station."""
+    s = np.linspace(0.0, 1.0, n + 1)
+    for e in ends:
+        if 0.0 < e < 1.0:
+            j = int(np.clip(np.argmin(np.abs(s - e)), 1, n - 1)) if n > 1 else None
+            if j is not None:
+                s[j] = e
+    s = np.unique(s)
+    if s.size != n + 1:
+        log.info("windio mesh: %d span stations after placing the web ends", s.size)
+    return s
+
+
+def column_slopes(X: np.ndarray, nd: np.ndarray) -> np.ndarray:
+    """(n,) dnd/dX at the columns: the mean slope over the two neighbouring elements,
+    (nd_{i+1} - nd_{i-1}) / (X_{i+1} - X_{i-1}), one-sided at the ends. (A PCHIP derivative, the harmonic
+    mean of the two slopes, nearly vanishes next to an element that is narrow at this station and bends
+    the neighbour's Hermite edge into a cusp.)"""
+    d = np.empty_like(nd)
+    d[1:-1] = (nd[2:] - nd[:-2]) / (X[2:] - X[:-2])
+    d[0] = (nd[1] - nd[0]) / (X[1] - X[0])
+    d[-1] = (nd[-1] - nd[-2]) / (X[-1] - X[-2])
+    return d
+
+
+def section_nodes(surface: BladeSurface, kp: Keypoints, X: np.ndarray, s: float):
+    """(r, r_x) (n_cols, 3) each: the skin node columns at span position s, r_x = dr/dnd dnd/dX."""
+    nd = kp.columns(s)
+    return surface.point(s, nd), surface.d_dnd(s, nd) * column_slopes(X, nd)[:, None]
+
+
+def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
+    """The shell mesh of a :class:`~ancf_taichi.geometry.windio_blade.BladeDescription`.
+
+    ``mesh.info``: ``part`` (n_elem,) 0 skin, 1 TE panel, 2 + w web w; ``skin`` (the same, for the
+    viewers); ``element_s``, ``element_nd`` (n_elem,) the element centres (nd is -1 on webs); ``stations``
+    (s of each station), ``station`` (n_nodes,) S of each node (m); ``columns`` (n_st, n_cols) nd of the
+    skin columns; ``surface`` (BladeSurface); ``webs`` {name: (rows, ss column, ps column)}; ``span`` (m);
+    ``turbine``.
+    """
+    surface = BladeSurface(bd)
+    webs = list(bd.webs) if opt.webs else []
+    web_range = {}
+    for w in webs:
+        r = web_span_range(bd, w.name)
+        if r is not None and r[1] > r[0]:
+            web_range[w.name] = r
+    webs = [w for w in webs if w.name in web_range]
+    kp = Keypoints(surface, opt, webs)
+    s_st = span_stations(opt.sections, [e for r in web_range.values() for e in r])
+    L = surface.length
+    S_st = s_st * L
+    n_st = s_st.size
+    n_cols = int(kp.offsets[-1]) + 1
+    cols = np.array([kp.columns(s) for s in s_st])  # (n_st, n_cols)
+
+    # fixed element coordinate X of each column: cumulative mean arc lengths
+    arcs = []
+    for s in np.linspace(0, 1, 11):
+        cv = surface.curve(s)
+        arcs.append(-np.diff(kp.columns(s)) * cv.arc_length * float(surface.chord(s)))
+    a_skin = np.mean(arcs, axis=0)
+    X = np.concatenate([[0.0], np.cumsum(a_skin)])
+
+    def skin_nodes(s):
+        return section_nodes(surface, kp, X, s)
+
+    h = FD_STEP
+    nodes, part_grids = [], {}
+    node_S = []
+
+    def add_nodes(e, S):
+        start = sum(len(x) for x in nodes)
+        nodes.append(e)
+        node_S.append(np.full(len(e), S))
+        return start + np.arange(len(e))
+
+    skin_ids = np.zeros((n_st, n_cols), np.int64)
+    panel_ids = np.zeros((n_st, 2), np.int64)
+    skin_state = []
+    for j, s in enumerate(s_st):
+        r, rx = skin_nodes(s)
+        sp, sm = min(s + h, 1.0), max(s - h, 0.0)
+        ry = (surface.point(sp, kp.columns(sp)) - surface.point(sm, kp.columns(sm))) / ((sp - sm) * L)
+        e = np.concatenate([r, rx, ry], axis=1)
+        skin_ids[j] = add_nodes(e, S_st[j])
+        skin_state.append((r, ry))
+    a_panel = float(np.mean([np.linalg.norm(st[0][0] - st[0][-1]) for st in skin_state]))
+    for j in range(n_st):
+        r, ry = skin_state[j]
+        P_ss, P_ps = r[-1], r[0]
+        rx = (P_ps - P_ss) / a_panel
+        e = np.stack([np.concatenate([P_ss, rx, ry[-1]]), np.concatenate([P_ps, rx, ry[0]])])
+        panel_ids[j] = add_nodes(e, S_st[j])
+
+    elements, size, part, el_s, el_nd, laminates_spec = [], [], [], [], [], []
+    ties, junctions = [], []
+    b = np.diff(S_st)
+    skin_el = np.zeros((n_st - 1, n_cols - 1), np.int64)
+    panel_el = np.zeros(n_st - 1, np.int64)
+    for j in range(n_st - 1):
+        sc = 0.5 * (s_st[j] + s_st[j + 1])
+        cc = kp.columns(sc)
+        for i in range(n_cols - 1):
+            skin_el[j, i] = len(elements)
+            elements.append((skin_ids[j, i], skin_ids[j, i + 1], skin_ids[j + 1, i + 1], skin_ids[j + 1, i]))
+            size.append((a_skin[i], b[j]))
+            part.append(PART_IDS["skin"])
+            el_s.append(sc)
+            el_nd.append(0.5 * (cc[i] + cc[i + 1]))
+        panel_el[j] = len(elements)
+        elements.append((panel_ids[j, 0], panel_ids[j, 1], panel_ids[j + 1, 1], panel_ids[j + 1, 0]))
+        size.append((a_panel, b[j]))
+        part.append(PART_IDS["te_panel"])
+        el_s.append(sc)
+        el_nd.append(0.0)
+        junctions.append((panel_el[j], 0, skin_el[j, -1], 1))  # suction-side corner
+        junctions.append((panel_el[j], 1, skin_el[j, 0], 0))   # pressure-side corner
+    for j in range(n_st):
+        ties.append(Tie(node=int(panel_ids[j, 0]), master=int(skin_ids[j, -1]), components=EDGE_TIE_COMPONENTS))
+        ties.append(Tie(node=int(panel_ids[j, 1]), master=int(skin_ids[j, 0]), components=EDGE_TIE_COMPONENTS))
+
+    web_info = {}
+    n_w = opt.elements_per_web
+    for w_index, w in enumerate(webs):
+        s0, s1 = web_range[w.name]
+        rows = np.nonzero((s_st >= s0 - 1e-12) & (s_st <= s1 + 1e-12))[0]
+        if rows.size < 2:
+            log.warning("web %s spans less than one span element at this resolution; left out", w.name)
+            continue
+        k_ss, k_ps = kp.web_keys[w.name]
+        c_ss = {kp.column_of(s_st[j], k_ss) for j in rows}
+        c_ps = {kp.column_of(s_st[j], k_ps) for j in rows}
+        if len(c_ss) != 1 or len(c_ps) != 1:
+            raise InputError(f"web {w.name!r} crosses a layer edge along the span (its attachment changes "
+                             "order with the layer edges); such webs are not supported")
+        c_ss, c_ps = c_ss.pop(), c_ps.pop()
+        width = [np.linalg.norm(skin_state[j][0][c_ps] - skin_state[j][0][c_ss]) for j in rows]
+        a_web = float(np.mean(width))
+        ids = np.zeros((rows.size, n_w + 1), np.int64)
+        xi = np.linspace(0.0, 1.0, n_w + 1)[:, None]
+        for k, j in enumerate(rows):
+            r, ry = skin_state[j]
+            A, B = r[c_ss], r[c_ps]
+            e = np.concatenate([(1 - xi) * A + xi * B, np.repeat(((B - A) / a_web)[None], n_w + 1, 0),
+                                (1 - xi) * ry[c_ss] + xi * ry[c_ps]], axis=1)
+            ids[k] = add_nodes(e, S_st[j])
+            ties.append(Tie(node=int(ids[k, 0]), master=int(skin_ids[j, c_ss]), components=EDGE_TIE_COMPONENTS))
+            ties.append(Tie(node=int(ids[k, -1]), master=int(skin_ids[j, c_ps]), components=EDGE_TIE_COMPONENTS))
+        for k in range(rows.size - 1):
+            j = rows[k]
+            for i in range(n_w):
+                el = len(elements)
+                elements.append((ids[k, i], ids[k, i + 1], ids[k + 1, i + 1], ids[k + 1, i]))
+                size.append((a_web / n_w, b[j]))
+                part.append(2 + w_index)
+                el_s.append(0.5 * (s_st[j] + s_st[j + 1]))
+                el_nd.append(-1.0)
+                if i == 0:
+                    junctions.append((el, 0, skin_el[j, c_ss], 0))
+                if i == n_w - 1:
+                    junctions.append((el, 1, skin_el[j, c_ps], 0))
+        web_info[w.name] = (rows, c_ss, c_ps)
+
+    nodes = np.concatenate(nodes)
+    for t in ties:  # the tied coordinates agree by construction; make them agree to the last bit
+        nodes[t.node, list(t.components)] = nodes[t.master, list(t.components)]
+    part = np.asarray(part, np.int64)
+    tip = skin_el[-1]
+    le_col = int(np.argmin(np.abs(cols[-1] - 0.5)))
+    points = {"tip_te": (int(panel_el[-1]), 0.0, float(b[-1])),
+              "tip_le": (int(tip[min(le_col, n_cols - 2)]), 0.0, float(b[-1])),
+              "tip_mid": (int(tip[min(le_col, n_cols - 2)]), 0.0, float(b[-1]))}
+    info = {"part": part, "skin": part, "element_s": np.asarray(el_s), "element_nd": np.asarray(el_nd),
+            "stations": s_st, "station": np.concatenate(node_S), "columns": cols, "surface": surface,
+            "keypoints": kp, "column_X": X, "webs": web_info, "span": L, "turbine": bd.turbine, "options": opt,
+            "skin_grid": skin_ids, "panel_grid": panel_ids, "skin_elements": skin_el, "panel_elements": panel_el,
+            "part_names": ["skin", "te_panel"] + [w.name for w in webs]}
+    return Mesh(nodes=nodes, elements=np.asarray(elements, np.int64), size=np.asarray(size, float),
+                points=points, clamped=np.concatenate([skin_ids[0], panel_ids[0]]).astype(np.int64),
+                ties=tuple(ties), junctions=np.asarray(junctions, np.int64).reshape(-1, 4), kind="windio",
+                info=info)
+
+
+def section_polyline(mesh: Mesh, s: float, per_element: int = 24) -> np.ndarray:
+    """(n, 3) the ANCF section at span position s (any s, not only a station): the skin's Hermite edge
+    curves through the node columns of s, PS corner -> LE -> SS corner, closed by the straight TE panel."""
+    from .sections import hermite
+
+    surface, kp, X = mesh.info["surface"], mesh.info["keypoints"], mesh.info["column_X"]
+    r, rx = section_nodes(surface, kp, X, s)
+    pts = [hermite(r[i], rx[i], r[i + 1], rx[i + 1], X[i + 1] - X[i],
+                   np.linspace(0.0, X[i + 1] - X[i], per_element + 1)[:-1]) for i in range(len(X) - 1)]
+    return np.concatenate(pts + [r[-1:], r[:1]])
+
+
+def section_deviation(mesh: Mesh, bd) -> list[dict]:
+    """At the span position of each of the file's airfoils, the distance of the file's airfoil points
+    (scaled, offset and twisted as the file says) to the ANCF section (chord fractions): max and rms,
+    with the blend weight there (0 or 1: the section is that airfoil) and the TE cut (nd)."""
+    surface, kp = mesh.info["surface"], mesh.info["keypoints"]
+    out = []
+    for af in bd.airfoils:
+        s = float(af.spanwise_position)
+        if not np.isfinite(s):
+            continue
+        poly = surface.from_blade(s, section_polyline(mesh, s))
+        d = point_curve_distance_2d(np.column_stack([af.x, af.y]), poly)
+        a, b, w = surface.blend.weights(float(surface.blend.rthick(s)))
+        out.append({"airfoil": af.name, "s": s, "max": float(d.max()), "rms": float(np.sqrt(np.mean(d**2))),
+                    "blend": [surface.blend.airfoils[a].name, surface.blend.airfoils[b].name, w],
+                    "te_cut_nd": surface.te_cut(s, kp.opt.te_min_width)})
+    return out

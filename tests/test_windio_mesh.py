@@ -1,0 +1,166 @@
+"""The windIO blade as an ANCF shell mesh: sections against the file's airfoils, planform read back,
+region boundaries, mass against the file's inertia data (numpy only, no Taichi)."""
+import logging
+
+import numpy as np
+import pytest
+
+pytest.importorskip("windIO")
+
+from ancf_taichi.geometry.airfoil_sections import AirfoilBlend, CoordinateAirfoil, point_curve_distance
+from ancf_taichi.geometry.naca import NACA4
+from ancf_taichi.geometry.windio_blade import load_blade
+from ancf_taichi.geometry.windio_mesh import (WindioMeshOptions, section_deviation, section_polyline,
+                                               windio_mesh)
+from ancf_taichi.materials.windio_layup import (curved_section_arrays, element_areas, element_curvatures,
+                                                 element_laminates)
+
+log = logging.getLogger(__name__)
+
+
+@pytest.fixture(scope="module")
+def iea15():
+    return load_blade("IEA-15-240-RWT")
+
+
+@pytest.fixture(scope="module")
+def mesh15(iea15):
+    return windio_mesh(iea15, WindioMeshOptions(sections=20, elements_around=32))
+
+
+def _naca_points(t, n=161):
+    """Closed NACA 00tt points, windIO order (TE -> suction -> LE -> pressure -> TE), from the
+    analytic formula (naca.py, closed TE)."""
+    foil = NACA4(0.0, 0.0, t, closed_te=True)
+    prof = foil.profile(n)  # TE -> lower -> LE -> upper -> TE
+    return prof[::-1, 0], prof[::-1, 1], foil
+
+
+def test_coordinate_airfoil_reproduces_the_analytic_naca_surface():
+    x, y, foil = _naca_points(0.15)
+    af = CoordinateAirfoil.from_points("naca0015", x, y)
+    assert af.rthick == pytest.approx(0.15, rel=2e-3)
+    # dense analytic points against the PCHIP sides
+    u = np.linspace(0.0, 1.0, 2001)
+    exact = np.concatenate([foil.surface_u(u, "upper")[::-1], foil.surface_u(u, "lower")[1:]])
+    t = np.linspace(0.0, 1.0, 4001)
+    curve = np.concatenate([af.suction(t), af.pressure(t)[1:]])
+    assert point_curve_distance(exact[::10], curve).max() < 2e-4
+
+
+def test_blend_is_linear_in_relative_thickness():
+    a = CoordinateAirfoil.from_points("t12", *_naca_points(0.12)[:2])
+    b = CoordinateAirfoil.from_points("t24", *_naca_points(0.24)[:2])
+    blend = AirfoilBlend([b, a, b], rthick=lambda s: 0.12 + 0.12 * s)  # duplicate dropped
+    assert [f.name for f in blend.airfoils] == ["t12", "t24"]
+    assert blend.weights(0.18) == (0, 1, pytest.approx(0.5, abs=2e-3))  # measured rthick
+    # a symmetric NACA family is linear in t at equal x; the blend at equal side-arc parameter is within
+    # 0.2 % of the chord of NACA 0018 (the arc parameters of the two airfoils differ near the LE)
+    ref = CoordinateAirfoil.from_points("t18", *_naca_points(0.18)[:2])
+    cv = blend.curve(0.5)
+    assert cv.rthick == pytest.approx(0.18, rel=3e-3)
+    pts = cv.points(np.linspace(0, 1, 3001))
+    t = np.linspace(0, 1, 2001)
+    assert point_curve_distance(pts[::7], np.concatenate([ref.suction(t), ref.pressure(t)[1:]])).max() < 3e-3
+    assert blend.weights(0.5) == (1, 1, 0.0) and blend.weights(0.01) == (0, 0, 0.0)
+
+
+def test_sections_follow_the_file_airfoils(mesh15, iea15):
+    dev = section_deviation(mesh15, iea15)
+    for d in dev:
+        log.info("%s at s = %.3f: max %.4f, rms %.5f chords (TE cut %.4f nd)", d["airfoil"], d["s"], d["max"],
+                 d["rms"], d["te_cut_nd"])
+    assert len(dev) == len(iea15.airfoils)
+    for d in dev:  # rthick(s) is (nearly) the airfoil's own there: the blend is that airfoil
+        a, b, w = d["blend"]
+        assert (a if w < 0.5 else b) == d["airfoil"] or d["airfoil"] == "circular"
+        assert min(w, 1 - w) < 0.05
+    assert max(d["rms"] for d in dev) < 5e-3
+    # the max is where the TE panel cuts a sharp trailing edge (te_min_width): about the cut length
+    assert max(d["max"] for d in dev) < 2.5e-2
+    assert max(d["max"] for d in dev if d["te_cut_nd"] == 0.0) < 5e-3
+
+
+def test_planform_read_back(mesh15, iea15):
+    """Chord and twist from the section's TE (the middle of the TE panel) and LE (the point farthest from
+    it), the pitch axis on the reference
+    axis, every section in its z plane: against the file's values (np.interp on the file's grids)."""
+    bd = iea15
+    for s in (0.3, 0.5, 0.7, 0.9):
+        poly = section_polyline(mesh15, s)
+        ref = np.array([np.interp(s, bd.span_grid, bd.reference_axis[:, k]) for k in range(3)])
+        assert np.abs(poly[:, 2] - ref[2]).max() < 1e-6 * bd.length
+        te = 0.5 * (poly[-1] + poly[-2])  # the polyline ends with the two TE panel corners
+        d = np.linalg.norm(poly[:, :2] - te[:2], axis=1)
+        le = poly[np.argmax(d)]
+        chord, twist = bd.chord(s), bd.twist(s)
+        assert d.max() == pytest.approx(chord, rel=0.02)  # the TE cut shortens it a little
+        # positive twist turns the TE towards the suction side (+x), the LE upwind
+        assert np.degrees(np.arctan2(te[0] - le[0], te[1] - le[1])) == pytest.approx(twist, abs=0.5)
+        pitch = le[:2] + (te[:2] - le[:2]) / np.linalg.norm(te[:2] - le[:2]) * bd.section_offset_y(s)
+        assert np.linalg.norm(pitch - ref[:2]) < 0.03 * chord  # reference axis incl. prebend and sweep
+
+
+def test_every_element_lies_in_one_region(mesh15, iea15):
+    """No edge of a layer with thickness lies inside an element, except by at most min_gap / 2 where the
+    mesh spreads nearly coincident edges (e.g. an inner skin ending 0.0005 nd from a TE reinforcement)."""
+    m, kp = mesh15, mesh15.info["keypoints"]
+    tol = 0.5 * m.info["options"].min_gap + 1e-9
+    edges = []
+    for ly in iea15.layers:
+        if ly.web is None:
+            edges += [(ly, ly.start_nd_arc), (ly, ly.end_nd_arc)]
+    n_inside = 0
+    for e in np.nonzero(m.info["part"] == 0)[0]:
+        s = float(m.info["element_s"][e])
+        j = np.searchsorted(m.info["stations"], s) - 1
+        i = int(np.nonzero(m.info["skin_elements"][j] == e)[0][0])
+        c = kp.columns(s)
+        lo, hi = sorted((c[i], c[i + 1]))
+        for ly, arc in edges:
+            if arc is None or ly.thickness(s) <= 0:
+                continue
+            v = float(np.interp(s, arc.grid, arc.values))
+            assert not lo + tol < v < hi - tol, (e, ly.name, lo, v, hi)
+            n_inside += lo + 1e-6 < v < hi - 1e-6
+    log.info("%d layer edges lie within min_gap / 2 inside an element", n_inside)
+
+
+def test_webs_and_panel_are_tied_and_bonded(mesh15):
+    m = mesh15
+    assert set(m.info["webs"]) == {"web0", "web1"}
+    for t in m.ties:
+        assert np.array_equal(m.nodes[t.node, list(t.components)], m.nodes[t.master, list(t.components)])
+    from ancf_taichi.element.junction import junction_geometry
+
+    g = junction_geometry(m, m.junctions)
+    part = m.info["part"]
+    web = part[m.junctions[:, 0]] >= 2
+    ang = np.abs(g["angle_deg"]).mean(axis=1)
+    assert np.all((ang[web] > 45) & (ang[web] < 135))  # webs stand across the section
+    assert np.all(ang[~web] < 120)  # TE corners: flatback corners or (cut sharp TE, root) nearly smooth
+    assert m.clamped.size == m.info["skin_grid"].shape[1] + 2
+
+
+def test_mass_against_the_file(mesh15, iea15):
+    """Total and quarter-span masses against the file's mass per length (trapezoid)."""
+    m, bd = mesh15, iea15
+    ep = bd.elastic
+    file_mass = float(np.trapezoid(ep.mass, ep.inertia_grid * bd.length))
+    area = element_areas(m)
+    lams = element_laminates(m, bd, "centre")
+    curved = curved_section_arrays(lams, element_curvatures(m))["areal_density"] * area
+    flat = np.array([lam.areal_density for lam in lams]) * area
+    mean = np.array([lam.areal_density for lam in element_laminates(m, bd, "mean")]) * area
+    log.info("mass: file %.0f kg, curved %.0f, flat (OML area) %.0f, flat with span-mean thickness %.0f",
+             file_mass, curved.sum(), flat.sum(), mean.sum())
+    assert curved.sum() == pytest.approx(file_mass, rel=0.02)
+    assert flat.sum() > curved.sum()  # plies inside a convex OML are shorter around
+    assert mean.sum() == pytest.approx(flat.sum(), rel=0.01)  # centre vs span-mean thickness
+    s = m.info["element_s"]
+    sf = np.linspace(0, 1, 4001)
+    mf = np.interp(sf, ep.inertia_grid, ep.mass)
+    for a, b in ((0.0, 0.25), (0.25, 0.5), (0.5, 0.75), (0.75, 1.0)):
+        sel = (sf >= a) & (sf <= b)
+        ref = np.trapezoid(mf[sel], sf[sel] * bd.length)
+        assert curved[(s >= a) & (s < b)].sum() == pytest.approx(ref, rel=0.08)
