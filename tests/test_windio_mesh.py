@@ -102,10 +102,10 @@ def test_planform_read_back(mesh15, iea15):
 
 
 def test_every_element_lies_in_one_region(mesh15, iea15):
-    """No edge of a layer with thickness lies inside an element, except by at most min_gap / 2 where the
-    mesh spreads nearly coincident edges (e.g. an inner skin ending 0.0005 nd from a TE reinforcement)."""
+    """No edge of a layer with thickness lies inside an element, except by the distance the mesh spread
+    nearly coincident or crossing edges at that span position (an inner skin ending next to a TE
+    reinforcement); that distance stays below 0.005 nd where the spread edges carry thickness."""
     m, kp = mesh15, mesh15.info["keypoints"]
-    tol = 0.5 * m.info["options"].min_gap + 1e-9
     edges = []
     for ly in iea15.layers:
         if ly.web is None:
@@ -117,12 +117,15 @@ def test_every_element_lies_in_one_region(mesh15, iea15):
         i = int(np.nonzero(m.info["skin_elements"][j] == e)[0][0])
         c = kp.columns(s)
         lo, hi = sorted((c[i], c[i + 1]))
+        tol = kp.shift(s) + 1e-9
         for ly, arc in edges:
             if arc is None or ly.thickness(s) <= 0:
                 continue
             v = float(np.interp(s, arc.grid, arc.values))
             assert not lo + tol < v < hi - tol, (e, ly.name, lo, v, hi)
-            n_inside += lo + 1e-6 < v < hi - 1e-6
+            if lo + 1e-6 < v < hi - 1e-6:
+                n_inside += 1
+                assert min(v - lo, hi - v) < 0.005
     log.info("%d layer edges lie within min_gap / 2 inside an element", n_inside)
 
 

@@ -22,7 +22,7 @@ Element coordinates
 
 Region boundaries and nodes
     The keypoints of a station are the layer edges (start/end arcs of the shell layers) and the web
-    attachments, sorted; coincident ones (zero-width regions at the root or tip) are spread to at least
+    attachments, interpolated linearly in s as the file's thicknesses, sorted; coincident ones (zero-width regions at the root or tip) are spread to at least
     ``min_gap`` of the arc. Each interval between keypoints gets a fixed number of elements (from its
     mean width along the span and the element count around the section), so every element lies in one
     region: one ply stack.
@@ -57,6 +57,7 @@ log = logging.getLogger(__name__)
 
 EDGE_TIE_COMPONENTS = (0, 1, 2, 6, 7, 8)  # r, r_y: the junction edge runs along the span
 FD_STEP = 1e-5  # in s, for r_y
+MIN_WIDTH_RATIO = 0.3  # smallest interval width along the span, relative to its mean (Keypoints)
 PART_IDS = {"skin": 0, "te_panel": 1}  # webs: 2, 3, ... in the file's order
 
 
@@ -161,7 +162,7 @@ class Keypoints:
         def add(dist, name):
             if dist is None:
                 return None
-            f = _pchip(dist.grid, dist.values)
+            f = dist  # linear in s, as the file's thicknesses (Distribution.__call__)
             v = f(probe)
             if np.all(v <= 1e-9) or np.all(v >= 1 - 1e-9):
                 return None  # the TE itself
@@ -182,11 +183,16 @@ class Keypoints:
         for w in webs:
             self.web_keys[w.name] = (add(w.start_nd_arc, f"{w.name}.start"), add(w.end_nd_arc, f"{w.name}.end"))
         self.funcs, self.names = funcs, names
-        self._arc = {ly: (_pchip(a.grid, a.values) if a is not None else (lambda s: 0.0),
-                          _pchip(b.grid, b.values) if b is not None else (lambda s: 1.0))
+        self._arc = {ly: (a if a is not None else (lambda s: 0.0), b if b is not None else (lambda s: 1.0))
                      for ly, (a, b) in self.layer_arcs.items()}
-        # element counts per interval from the mean physical widths
+        # the smallest width of each interval: min_gap, and MIN_WIDTH_RATIO of its mean width along the
+        # span (a region that vanishes at the root or tip would otherwise become a sliver whose Hermite
+        # edge cannot share r_x with its wide neighbour; such regions have no thickness there)
         samples = np.linspace(0.0, 1.0, 21)
+        self.min_width = None
+        nd_mean = np.mean([np.diff(self.sorted_keypoints(s)[0]) for s in samples], axis=0)
+        self.min_width = np.maximum(opt.min_gap, MIN_WIDTH_RATIO * nd_mean)
+        # element counts per interval from the mean physical widths
         widths = np.array([np.diff(self.sorted_keypoints(s)[0]) * surface.curve(s).arc_length
                            * float(surface.chord(s)) for s in samples])  # (21, n_int)
         mean = widths.mean(axis=0)
@@ -207,21 +213,32 @@ class Keypoints:
         order = np.argsort(raw, kind="stable")
         nd = np.concatenate([[delta], raw[order], [1.0 - delta]])
         ids = np.concatenate([[-1], order, [-2]])
-        gap = self.opt.min_gap
-        for _ in range(50):
+        gap = np.full(nd.size - 1, self.opt.min_gap) if self.min_width is None else self.min_width.copy()
+        if gap.sum() > 0.9 * (nd[-1] - nd[0]):
+            gap *= 0.9 * (nd[-1] - nd[0]) / gap.sum()
+        for _ in range(500):
             d = np.diff(nd)
             bad = np.nonzero(d < gap * (1 - 1e-9))[0]
             if bad.size == 0:
                 break
             for k in bad:
                 mid = 0.5 * (nd[k] + nd[k + 1])
-                lo, hi = mid - 0.5 * gap, mid + 0.5 * gap
+                lo, hi = mid - 0.5 * gap[k], mid + 0.5 * gap[k]
                 if k == 0:
-                    lo, hi = nd[0], nd[0] + gap
+                    lo, hi = nd[0], nd[0] + gap[k]
                 elif k + 1 == nd.size - 1:
-                    lo, hi = nd[-1] - gap, nd[-1]
+                    lo, hi = nd[-1] - gap[k], nd[-1]
                 nd[k], nd[k + 1] = lo, hi
+        else:
+            log.warning("windio mesh: region boundaries at s = %.4f could not be spread to their minimum "
+                        "widths", s)
         return nd, ids
+
+    def shift(self, s: float) -> float:
+        """Largest distance (nd) by which the spreading moved a keypoint at s from the file's position."""
+        nd, ids = self.sorted_keypoints(s)
+        raw = np.array([float(self.funcs[i](s)) for i in ids[1:-1]])
+        return float(np.max(np.abs(nd[1:-1] - raw))) if raw.size else 0.0
 
     def columns(self, s: float) -> np.ndarray:
         """(n_cols,) nd of the skin node columns at s, in element-x order (PS corner -> LE -> SS corner)."""

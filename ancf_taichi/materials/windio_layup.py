@@ -160,3 +160,16 @@ def curved_section_arrays(laminates: list, curvature: np.ndarray) -> dict:
             D[e] += Q * (d[2] + k * d[3])
             rho[e] += p.material.rho * (d[0] + k * d[1])
     return {"A": A, "B": B, "D": D, "areal_density": rho}
+
+
+def windio_skin(mesh, bd, thickness_at: str = "centre", curvature: bool = True):
+    """The LaminatedSkin (materials/skin.py) of a windIO mesh: the file's layups per element, with the
+    curvature-corrected A, B, D and areal density (``curved_section_arrays``) unless ``curvature`` is
+    False (the flat-laminate values about the outer mould line)."""
+    from .skin import LaminatedSkin
+
+    lams = element_laminates(mesh, bd, thickness_at)
+    skin = LaminatedSkin(mesh, lams)
+    if curvature:
+        skin.data.update(curved_section_arrays(lams, element_curvatures(mesh)))
+    return skin
