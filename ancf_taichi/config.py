@@ -107,9 +107,23 @@ class GeometryConfig:
     # composite skins (materials/): one layup for every element and/or layups by skin, chord and span
     layup: str | None = None
     regions: tuple = ()
+    # windio: a blade read from a windIO turbine file (geometry/windio_mesh.py, docs/windio.md)
+    file: str | None = None  # a path or a turbine shipped with windio, e.g. "IEA-15-240-RWT"
+    elements_around: int = 32  # skin elements around the section (or element_size, m)
+    element_size: float | None = None
+    elements_per_web: int = 3
+    webs: bool = True
+    te_min_width: float = 0.002  # chords: sharp TEs are opened to a panel this wide
+    min_gap: float = 0.004  # nd arc: nearly coincident region boundaries are spread to this
+    thickness_at: str = "centre"  # layer thickness at the element centre or its span "mean"
+    laminate_curvature: bool = True  # plies' area scaled by (1 + kappa z) (materials/windio_layup.py)
+    isotropic_fallback: bool = False  # a file without internal structure: the [material] shell
 
     def __post_init__(self):
-        check_choice("geometry.kind", self.kind, ("blade", "plate"))
+        check_choice("geometry.kind", self.kind, ("blade", "plate", "windio"))
+        if self.kind == "windio":
+            self._check_windio()
+            return
         self._check_layup_keys()
         object.__setattr__(self, "origin", check_vector("geometry.origin", self.origin))
         object.__setattr__(self, "rotation_deg", check_vector("geometry.rotation_deg", self.rotation_deg))
@@ -169,6 +183,42 @@ class GeometryConfig:
             check_range("geometry.junction_beta", self.junction_beta, 0.0, 1.0e8, lo_open=True)
         if not isinstance(self.reduced_order, bool):
             raise InputError(f"geometry.reduced_order = {self.reduced_order!r} must be true or false")
+
+    def windio_options(self):
+        """The WindioMeshOptions of a ``kind = 'windio'`` geometry."""
+        from .geometry.windio_mesh import WindioMeshOptions
+
+        return WindioMeshOptions(sections=self.sections, elements_around=self.elements_around,
+                                 element_size=self.element_size, elements_per_web=self.elements_per_web,
+                                 webs=self.webs, te_min_width=self.te_min_width, min_gap=self.min_gap,
+                                 thickness_at=self.thickness_at)
+
+    def _check_windio(self) -> None:
+        """kind = 'windio': the file (resolved, not read: that happens once, in build_mesh) and the mesh
+        options; the NACA/plate keys and layups do not apply."""
+        from .geometry.windio_blade import resolve_turbine_file
+
+        if self.file is None:
+            raise InputError("geometry.kind = 'windio' needs geometry.file (a windIO turbine YAML path or a "
+                             "turbine shipped with windio, e.g. 'IEA-15-240-RWT')")
+        resolve_turbine_file(self.file)
+        _set_int(self, "sections", "geometry.sections", 2, 2000)
+        _set_int(self, "elements_around", "geometry.elements_around", 4, 2000)
+        _set_int(self, "elements_per_web", "geometry.elements_per_web", 1, 200)
+        for name in ("webs", "laminate_curvature", "isotropic_fallback", "reduced_order"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(f"geometry.{name} = {getattr(self, name)!r} must be true or false")
+        self.windio_options()  # ranges of te_min_width, min_gap, element_size, thickness_at
+        if self.layup is not None or self.regions:
+            raise InputError("geometry.layup and geometry.regions do not apply to kind = 'windio': the layups "
+                             "come from the file's structure.layers")
+        from .geometry.constraints import ROOT_CLAMPS
+
+        check_choice("geometry.root_clamp", self.root_clamp, ROOT_CLAMPS)
+        if self.junction is not None:
+            check_choice("geometry.junction", self.junction, ("bonded", "hinged"))
+        if self.junction_beta is not None:
+            check_range("geometry.junction_beta", self.junction_beta, 0.0, 1.0e8, lo_open=True)
 
     def _check_layup_keys(self) -> None:
         """geometry.layup (a name) and geometry.regions (tables -> materials.regions.Region)."""
@@ -535,8 +585,12 @@ class Case:
 
     @property
     def is_composite(self) -> bool:
-        """True when the geometry names layups (else the isotropic [material] shorthand)."""
-        return self.geometry.layup is not None or bool(self.geometry.regions)
+        """True when the geometry names layups or is a windIO blade with its structure (else the
+        isotropic [material] shorthand)."""
+        g = self.geometry
+        if g.kind == "windio":
+            return True  # the file's layups; materials/skin.py falls back on request (isotropic_fallback)
+        return g.layup is not None or bool(g.regions)
     rotor: RotorConfig | None = None  # [rotor]: a rotating blade (absent: the blade stands still)
 
     @classmethod

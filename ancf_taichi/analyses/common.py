@@ -54,7 +54,10 @@ def build_model(case):
         mesh = Rotor(case.rotor).place(mesh)
     skin = LaminatedSkin.from_case(case, mesh)  # None: the isotropic [material] shorthand
     warn_thin_plate(mesh, case.material.thickness if skin is None else float(skin.data["thickness"].max()))
-    model = Model(mesh, case.material, case.loads, gauss=case.solver.gauss,
+    # windIO blades: elements of high aspect ratio and laminate stiffness contrasts make the forward-
+    # difference tangent's O(h) error indefinite at the reference (docs/windio.md); central differences
+    tangent = "central" if mesh.kind == "windio" else "forward"
+    model = Model(mesh, case.material, case.loads, gauss=case.solver.gauss, tangent=tangent,
                   reduced_order=case.geometry.reduced_order, root_clamp=case.geometry.root_clamp,
                   section=None if skin is None else skin.shell_section(),
                   junction=case.geometry.junction, junction_beta=case.geometry.junction_beta)

@@ -21,6 +21,35 @@ def surface_area(mesh, subdivisions: int = 16) -> float:
     return float(tri.sum())
 
 
+def _windio_geometry(case, mesh, out, files) -> dict:
+    """Summary entries (and figures) of a windIO blade: mass against the file, section deviations."""
+    from ..geometry.windio_mesh import section_deviation
+    from ..materials.skin import LaminatedSkin
+    from .windio_checks import mass_report
+
+    bd = mesh.info["description"]
+    skin = LaminatedSkin.from_case(case, mesh)
+    res = {"turbine": bd.turbine, "blade_length": bd.length, "span_stations": mesh.info["stations"].tolist(),
+           "webs": {k: [int(v[1]), int(v[2])] for k, v in mesh.info["webs"].items()}}
+    dev = section_deviation(mesh, bd)
+    res["section_deviation"] = dev
+    if skin is not None:
+        rep = mass_report(mesh, skin)
+        res["mass"] = rep["model_kg"]
+        res["mass_check"] = rep
+        res["layups"] = {str(k): int(v) for k, v in zip(*np.unique(skin.data["layup"], return_counts=True))}
+    if case.output.plots:
+        from ..viz.windio import plot_mass_distribution, plot_windio_blade, plot_windio_sections
+
+        files["blade_png"] = str(plot_windio_blade(mesh, skin, out / "blade.png",
+                                                   title=f"{bd.turbine}: {mesh.n_elements} elements, by layup"))
+        files["sections_png"] = str(plot_windio_sections(mesh, out / "sections.png", dev))
+        if skin is not None:
+            files["mass_png"] = str(plot_mass_distribution(res["mass_check"], out / "mass.png",
+                                                           title=f"{bd.turbine}: mass per length"))
+    return res
+
+
 def run_geometry(case) -> dict:
     from ..geometry import build_mesh
     from ..io.vtk import write_surface_vtu
@@ -36,7 +65,9 @@ def run_geometry(case) -> dict:
                "reference_area": surface_area(mesh),
                "points": {k: list(v) for k, v in mesh.points.items()}}
     summary["mass"] = case.material.rho * case.material.thickness * summary["reference_area"]
-    if mesh.kind == "blade":
+    if mesh.kind == "windio":
+        summary.update(_windio_geometry(case, mesh, out, files))
+    elif mesh.kind == "blade":
         from ..geometry.blade import section_of
         from ..geometry.deviation import section_deviation
 

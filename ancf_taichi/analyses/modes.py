@@ -54,5 +54,14 @@ def run_modes(case, model=None) -> dict:
         "solver_stats": dict(model.stats),
         "output_dir": str(out),
     }
+    if model.mesh.kind == "windio":  # flap / edge / torsion labels, the cross-check beam of the file
+        from .windio_checks import beam_comparison, mode_labels
+
+        labels = mode_labels(model.mesh, shapes)
+        summary["mode_labels"] = labels
+        summary["beam_comparison"] = beam_comparison(model.mesh, freqs, labels)
+        for f, lab in zip(freqs, labels):
+            log.info("mode %.4f Hz: %s (flap %.2f, edge %.2f, torsion %.2f)", f, lab["label"], lab["flap"],
+                     lab["edge"], lab["torsion"])
     write_json(out / "summary.json", summary)
     return summary

@@ -29,8 +29,18 @@ __all__ = [
 
 
 def build_mesh(geometry_config: "GeometryConfig") -> Mesh:
-    """The mesh of a geometry case: :func:`blade_mesh` for ``kind = 'blade'``, else :func:`plate_mesh`."""
+    """The mesh of a geometry case: :func:`blade_mesh` for ``kind = 'blade'``, the windIO blade
+    (windio_mesh.windio_mesh, with the file's description in ``mesh.info["description"]``) for
+    ``kind = 'windio'``, else :func:`plate_mesh`."""
     g = geometry_config
     if g.kind == "blade":
         return blade_mesh(g)
+    if g.kind == "windio":
+        from .windio_blade import load_blade
+        from .windio_mesh import windio_mesh
+
+        bd = load_blade(g.file, require_structure=not g.isotropic_fallback)
+        mesh = windio_mesh(bd, g.windio_options())
+        mesh.info["description"] = bd
+        return mesh
     return plate_mesh(g.length, g.width, g.nx, g.ny, origin=g.origin, rotation_deg=g.rotation_deg, clamp=g.clamp)

@@ -327,7 +327,7 @@ def _resolve_arc(ref, anchors: dict, where: str, depth: int = 0) -> tuple[Distri
     return d, name
 
 
-def blade_description(turbine: dict, source: str = "") -> BladeDescription:
+def blade_description(turbine: dict, source: str = "", require_structure: bool = True) -> BladeDescription:
     """Extract the blade of a validated windIO turbine (see :func:`load_turbine`).
 
     Raises
@@ -342,9 +342,10 @@ def blade_description(turbine: dict, source: str = "") -> BladeDescription:
     if blade is None:
         raise InputError(f"{where} has no components.blade")
     structure = blade.get("structure") or {}
-    if not structure.get("layers"):
+    if not structure.get("layers") and require_structure:
         raise InputError(f"{where}: components.blade.structure has no layers: the blade has no internal "
-                         "structure to build composite shells from")
+                         "structure to build composite shells from (geometry.isotropic_fallback = true "
+                         "builds an isotropic shell of [material] instead)")
 
     # reference axis on the union of its three grids
     ra = blade["reference_axis"]
@@ -385,7 +386,7 @@ def blade_description(turbine: dict, source: str = "") -> BladeDescription:
         webs.append(Web(w["name"], s, e))
 
     layers = []
-    for i, ly in enumerate(structure["layers"]):
+    for i, ly in enumerate(structure.get("layers") or []):
         lw = f"components.blade.structure.layers[{i}]"
         if ly["material"] not in materials:
             raise InputError(f"{lw}.material = {ly['material']!r} is not defined in the file's materials "
@@ -443,7 +444,7 @@ def _elastic(ep: dict) -> ElasticProperties:
                              col("i_flap"), col("i_plr"), col("i_cp"))
 
 
-def load_blade(file_or_name) -> BladeDescription:
+def load_blade(file_or_name, require_structure: bool = True) -> BladeDescription:
     """:func:`load_turbine` then :func:`blade_description`."""
     path = resolve_turbine_file(file_or_name)
-    return blade_description(load_turbine(path), str(file_or_name))
+    return blade_description(load_turbine(path), str(file_or_name), require_structure)

@@ -57,7 +57,7 @@ log = logging.getLogger(__name__)
 
 EDGE_TIE_COMPONENTS = (0, 1, 2, 6, 7, 8)  # r, r_y: the junction edge runs along the span
 FD_STEP = 1e-5  # in s, for r_y
-MIN_WIDTH_RATIO = 0.3  # smallest interval width along the span, relative to its mean (Keypoints)
+MIN_WIDTH_RATIO = 0.5  # smallest interval width along the span, relative to its mean (Keypoints)
 PART_IDS = {"skin": 0, "te_panel": 1}  # webs: 2, 3, ... in the file's order
 
 
@@ -72,6 +72,7 @@ class WindioMeshOptions:
     webs: bool = True
     te_min_width: float = 0.002  # chord fractions
     min_gap: float = 0.004  # nd arc
+    min_width_ratio: float = MIN_WIDTH_RATIO  # smallest interval width along the span / its mean
     thickness_at: str = "centre"  # or "mean": layer thickness at the element centre / its span average
 
     def __post_init__(self):
@@ -80,6 +81,7 @@ class WindioMeshOptions:
         check_int("geometry.elements_per_web", self.elements_per_web, 1, 200)
         check_range("geometry.te_min_width", self.te_min_width, 0.0, 0.2, lo_open=True)
         check_range("geometry.min_gap", self.min_gap, 0.0, 0.05, lo_open=True)
+        check_range("geometry.min_width_ratio", self.min_width_ratio, 0.0, 0.9)
         if self.element_size is not None:
             check_range("geometry.element_size", self.element_size, 0.0, 1e3, lo_open=True)
         if self.thickness_at not in ("centre", "mean"):
@@ -191,7 +193,7 @@ class Keypoints:
         samples = np.linspace(0.0, 1.0, 21)
         self.min_width = None
         nd_mean = np.mean([np.diff(self.sorted_keypoints(s)[0]) for s in samples], axis=0)
-        self.min_width = np.maximum(opt.min_gap, MIN_WIDTH_RATIO * nd_mean)
+        self.min_width = np.maximum(opt.min_gap, opt.min_width_ratio * nd_mean)
         # element counts per interval from the mean physical widths
         widths = np.array([np.diff(self.sorted_keypoints(s)[0]) * surface.curve(s).arc_length
                            * float(surface.chord(s)) for s in samples])  # (21, n_int)

@@ -39,6 +39,13 @@ class LaminatedSkin:
         if not case.is_composite:
             return None
         g = case.geometry
+        if g.kind == "windio":  # the file's layers (materials/windio_layup.py)
+            from .windio_layup import windio_skin
+
+            bd = mesh.info["description"]
+            if not bd.layers:  # isotropic_fallback = true and a file without internal structure
+                return None
+            return windio_skin(mesh, bd, g.thickness_at, g.laminate_curvature)
         return cls(mesh, assign_layups(mesh, g.layup, g.regions, case.laminates()))
 
     @classmethod
