@@ -1,4 +1,4 @@
-"""``[geometry] kind = "windio"`` cases: input checks, the isotropic fallback, and the modes of a small
+"""``[geometry] kind = "windio"`` cases: input checks, the isotropic fallback, and the modes of a modest
 IEA 15-MW model against the cross-check beam of the file's own 6x6 properties."""
 import copy
 import logging
@@ -55,12 +55,12 @@ def test_unknown_material_is_named():
 
 
 def test_modes_of_a_small_iea15_model_against_the_beam(tmp_path):
-    """First flap and edge frequencies of a coarse (10 x 24) model within 5 % of the Euler-Bernoulli beam
+    """First flap and edge frequencies of a modest (30 x 24) model within 5 % of the Euler-Bernoulli beam
     of the file's 6x6 properties (beam_reference.py, not the shell model); the mass within 2 % of the
     file's. Labels from the tip motion."""
     from ancf_taichi.analyses.modes import run_modes
 
-    case = Case.from_dict({"geometry": {**BASE, "sections": 10, "elements_around": 24},
+    case = Case.from_dict({"geometry": {**BASE, "sections": 30, "elements_around": 24},
                            "solver": {"kind": "modes", "n_modes": 4},
                            "output": {"dir": str(tmp_path), "plots": False, "vtk": False}})
     s = run_modes(case)

@@ -147,11 +147,14 @@ def curved_section_arrays(laminates: list, curvature: np.ndarray) -> dict:
 
         (A, B, D) = sum_k Qbar_k int_k (1, z, z^2) (1 + kappa z) dz,   rho_A = sum_k rho_k int_k (1 + kappa z) dz
 
-    kappa = 0 gives the flat-laminate values of laminate.py."""
+    kappa = 0 gives the flat-laminate values of laminate.py. |kappa| is limited to 1 / h (h the laminate's
+    thickness): where the laminate is thicker than the section's radius of curvature (the leading edge near
+    the tip) it fills the inside and the factor would turn negative."""
     n = len(laminates)
     A, B, D = np.zeros((n, 3, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3))
     rho = np.zeros(n)
     for e, (lam, k) in enumerate(zip(laminates, curvature)):
+        k = float(np.clip(k, -1.0 / lam.thickness, 1.0 / lam.thickness))
         for p, (z0, z1) in zip(lam.plies, lam.z_ranges()):
             d = [(z1 ** m - z0 ** m) / m for m in range(1, 5)]  # int z^(m-1) dz
             Q = p.material.Qbar(p.angle_deg)
