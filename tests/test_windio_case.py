@@ -54,23 +54,51 @@ def test_unknown_material_is_named():
         blade_description(turbine, "edited")
 
 
-def test_modes_of_a_small_iea15_model_against_the_beam(tmp_path):
+def test_flapwise_weight_deflection_of_a_uniform_beam():
+    """The beam's static check against q L^4 / (8 EI) of a uniform untwisted cantilever."""
+    from types import SimpleNamespace
+
+    from ancf_taichi.analyses.beam_reference import flapwise_weight_deflection
+
+    K = np.diag([1e9, 1e9, 1e10, 3e8, 2e8, 1e8])  # K44 edgewise, K55 flapwise (the files' frame)
+    L, m = 40.0, 100.0
+    ep = SimpleNamespace(stiffness=np.stack([K, K]), stiffness_grid=np.array([0.0, 1.0]),
+                         inertia_grid=np.array([0.0, 1.0]), mass=np.array([m, m]))
+    blade = SimpleNamespace(elastic=ep, length=L, twist=lambda x: np.zeros_like(x), source="", turbine="u")
+    u, v = flapwise_weight_deflection(blade, g=9.81)
+    assert u == pytest.approx(9.81 * m * L**4 / (8 * 2e8), rel=1e-5)
+    assert abs(v) < 1e-9 * u
+
+
+def test_modes_and_gravity_sag_of_a_modest_iea15_model_against_the_beam(tmp_path):
     """First flap and edge frequencies of a modest (30 x 24) model within 5 % of the Euler-Bernoulli beam
     of the file's 6x6 properties (beam_reference.py, not the shell model); the mass within 2 % of the
-    file's. Labels from the tip motion."""
+    file's; the linear tip deflection under flapwise self-weight within 3 % of the beam's (its edgewise
+    coupling through the twist within 10 %). Labels from the tip motion."""
+    from ancf_taichi.analyses.beam_reference import flapwise_weight_deflection
+    from ancf_taichi.analyses.common import build_model
     from ancf_taichi.analyses.modes import run_modes
+    from ancf_taichi.analyses.static import run_static
+    from ancf_taichi.config import SolverConfig
+    from ancf_taichi.geometry.windio_blade import load_blade
 
     case = Case.from_dict({"geometry": {**BASE, "sections": 30, "elements_around": 24},
+                           "loads": {"gravity": [-9.81, 0.0, 0.0]},
                            "solver": {"kind": "modes", "n_modes": 4},
                            "output": {"dir": str(tmp_path), "plots": False, "vtk": False}})
-    s = run_modes(case)
+    model, _ = build_model(case)
+    s = run_modes(case, model)
     cmp = s["beam_comparison"]
     log.info("modes %s Hz, labels %s, beam %s", np.round(s["frequencies_hz"], 4),
              [lab["label"] for lab in s["mode_labels"]], cmp["beam"])
     assert [lab["label"] for lab in s["mode_labels"][:2]] == ["flap", "edge"]
     assert abs(cmp["relative"]["flap"]) < 0.05 and abs(cmp["relative"]["edge"]) < 0.05
-    from ancf_taichi.geometry.windio_blade import load_blade
-
-    ep = load_blade("IEA-15-240-RWT").elastic
-    file_mass = float(np.trapezoid(ep.mass, ep.inertia_grid * load_blade("IEA-15-240-RWT").length))
+    bd = load_blade("IEA-15-240-RWT")
+    file_mass = float(np.trapezoid(bd.elastic.mass, bd.elastic.inertia_grid * bd.length))
     assert s["mass"] == pytest.approx(file_mass, rel=0.02)
+    st = run_static(case.replace(solver=SolverConfig(kind="static", linear=True)), model)
+    u = np.array(st["tip_displacements"]["tip_te"])
+    ub, vb = flapwise_weight_deflection(bd)
+    log.info("tip under flapwise weight: ANCF %s m, beam (%.4f, %.4f) m", np.round(u, 4), -ub, -vb)
+    assert -u[0] == pytest.approx(ub, rel=0.03)
+    assert -u[1] == pytest.approx(vb, rel=0.10)

@@ -242,6 +242,38 @@ def blade_beam(blade, n_elements: int = 60, n_modes: int = 6, stiffness: str = "
                       ep.inertia_grid * L, ep.mass)
 
 
+def flapwise_weight_deflection(blade, g: float = 9.81, n: int = 4001, twist_sign: float = 1.0) -> np.ndarray:
+    """Tip deflection (u, v) of the clamped beam under its own weight acting flapwise (along the root
+    frame's -x, towards the pressure side), m: u along -x (positive in the load's direction), v along y.
+
+    Statically determinate: the bending moment of the distributed load q = g m(s) about the section at s
+    is M(s) = int_s^L q(xi) (xi - s) dxi (about the edgewise axis), the curvature vector
+    kappa = D_root(s)^-1 [M, 0] with the twisted condensed bending tensor of :func:`blade_beam`, and
+    w_tip = int_0^L kappa(s) (L - s) ds (unit-load theorem), trapezoid rule on ``n`` points.
+    """
+    ep = blade.elastic
+    if ep is None:
+        raise InputError(f"geometry.file = '{blade.source or blade.turbine}': no elastic_properties")
+    L = blade.length
+    D = section_bending(ep.stiffness, "condensed")
+    s = np.linspace(0.0, L, n)
+    x = s / L
+    Ds = np.stack([[np.interp(x, ep.stiffness_grid, D[:, a, b]) for b in range(2)] for a in range(2)]
+                  ).transpose(2, 0, 1)
+    th = twist_sign * np.radians(blade.twist(x))
+    c, sn = np.cos(th), np.sin(th)
+    R = np.stack([np.stack([c, -sn], -1), np.stack([sn, c], -1)], -2)
+    Droot = np.einsum("nia,nij,njb->nab", R, Ds, R)
+    q = g * np.interp(x, ep.inertia_grid, ep.mass)
+    # M(s) = int_s^L q (xi - s) dxi = (int_s^L q xi) - s (int_s^L q), by cumulative trapezoids from the tip
+    def tail(f):
+        seg = 0.5 * (f[1:] + f[:-1]) * np.diff(s)
+        return np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])
+    M = tail(q * s) - s * tail(q)
+    kappa = np.linalg.solve(Droot, np.stack([M, np.zeros_like(M)], axis=1)[..., None])[..., 0]
+    return np.array([np.trapezoid(kappa[:, k] * (L - s), s) for k in range(2)])
+
+
 # published values of the blade alone, clamped at the root
 PUBLISHED = {
     "IEA-15-240-RWT": {"source": "Gaertner et al. 2020, NREL/TP-5000-75698, Table 2.1",
