@@ -79,3 +79,52 @@ def beam_comparison(mesh, freqs: np.ndarray, labels: list[dict]) -> dict | None:
         if name.lower() in str(bd.source).lower():
             out["published"] = pub
     return out
+
+
+def section_stiffness(mesh, skin, s: float, samples: int = 8) -> dict:
+    """Thin-walled beam properties of the shell's section in the span row whose centre is nearest s,
+    from its layups (a diagnostic against the file's 6x6): every skin, panel and web element contributes
+    its effective axial stiffness A11* = 1 / (A^-1)_11 (N/m; transverse and shear resultants free) per
+    unit width at the laminate's axial centroid z = B11 / A11 along the normal, sampled at ``samples``
+    points across the element on its span centre line. Returns EA (N), the centroid (m, root frame) and
+    the 2x2 bending tensor about it in the root frame (x, y), N m^2 (own-plate bending D11 neglected)."""
+    from ..element.shape import shape_functions
+
+    st, s_el = mesh.info["stations"], mesh.info["element_s"]
+    centres = 0.5 * (st[1:] + st[:-1])
+    sc = centres[int(np.argmin(np.abs(centres - s)))]
+    P, K = [], []
+    for e in np.nonzero(np.abs(s_el - sc) < 1e-12)[0]:
+        a, b = mesh.size[e]
+        ec = mesh.nodes[mesh.elements[e]].reshape(12, 3)
+        xs = (np.arange(samples) + 0.5) * a / samples
+        ys = np.full_like(xs, 0.5 * b)
+        r = shape_functions(xs, ys, a, b) @ ec
+        rx = shape_functions(xs, ys, a, b, dx=1) @ ec
+        ry = shape_functions(xs, ys, a, b, dy=1) @ ec
+        n = np.cross(rx, ry)
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        A, B = skin.data["A"][e], skin.data["B"][e]
+        a11 = 1.0 / np.linalg.inv(A)[0, 0]
+        P.append(r[:, :2] + (B[0, 0] / A[0, 0]) * n[:, :2])
+        K.append(a11 * np.linalg.norm(rx, axis=1) * a / samples)
+    P, K = np.concatenate(P), np.concatenate(K)
+    c = (K[:, None] * P).sum(axis=0) / K.sum()
+    q = P - c
+    EI = np.einsum("n,ni,nj->ij", K, q, q)
+    return {"s": float(sc), "EA": float(K.sum()), "centroid": c.tolist(), "EI_root": EI.tolist()}
+
+
+def file_section_stiffness(bd, s: float) -> dict:
+    """The file's EA (K33) and condensed bending tensor at s, turned into the root frame as the
+    cross-check beam does (beam_reference.py)."""
+    from .beam_reference import section_bending
+
+    ep = bd.elastic
+    D = section_bending(ep.stiffness, "condensed")
+    Ds = np.array([[np.interp(s, ep.stiffness_grid, D[:, a, b]) for b in range(2)] for a in range(2)])
+    th = np.radians(float(bd.twist(s)))
+    c, sn = np.cos(th), np.sin(th)
+    R = np.array([[c, -sn], [sn, c]])
+    return {"s": float(s), "EA": float(np.interp(s, ep.stiffness_grid, ep.stiffness[:, 2, 2])),
+            "EI_root": (R.T @ Ds @ R).tolist()}
