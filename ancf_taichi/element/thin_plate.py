@@ -44,6 +44,7 @@ import numpy as np
 import taichi as ti
 
 from ..errors import InputError, check_choice, check_int
+from ..launch import BoundLaunch, bound_launch_available
 from .constitutive import ShellSection, covariant_stiffness, section_of_material
 from .quadrature import element_tables, shape_tables
 
@@ -52,6 +53,10 @@ log = logging.getLogger(__name__)
 N_COORD = 36  # coordinates per element
 N_VEC = 12  # nodal vectors per element
 N_GEO = 10  # per-Gauss-point reference data: R_x (3), R_y (3), B_xx, B_yy, B_xy, w sqrt(det A) a b
+# Meshes with fewer elements use the compact kernels (run-time loops over the nodal vectors): slower per
+# element, but a fraction of the unrolled kernels' per-process front end and code generation, which is
+# what a small model's run costs (docs/performance.md, "Small models")
+UNROLL_MIN_ELEMENTS = 32
 
 _nd_1 = ti.types.ndarray(ndim=1)  # q, q0, force (n_dofs,); We (n_elem,)
 _nd_2 = ti.types.ndarray(ndim=2)  # size (n_elem, 2); fe, fbase (n_elem, 36)
@@ -229,27 +234,31 @@ def _point(geo, Sg, ia, ib, ux, uy, rxx, ryy, rxy):
 
 @ti.func
 def _element_force(e, qe, ue, a, b, tab: ti.template(), geo: ti.template(), stiff: ti.template(),
-                   n_gp: ti.template()):
+                   n_gp: ti.template(), unroll: ti.template()):
     """(36-vector force dU_e/dq_e, energy U_e) of element e at the scaled coordinates (qe, ue)."""
     ia = 1.0 / a
     ib = 1.0 / b
     acc = ti.Vector.zero(float, N_COORD)
     We = 0.0
     for g in range(n_gp):
-        ux, uy, rxx, ryy, rxy = _interpolate(tab, g, qe, ue, ia, ib, True)
+        ux, uy, rxx, ryy, rxy = _interpolate(tab, g, qe, ue, ia, ib, unroll)
         Px, Py, Mxx, Myy, Mxy, W = _point(geo[e, g], stiff[e, g], ia, ib, ux, uy, rxx, ryy, rxy)
         We += W
-        _scatter_point(tab, g, acc, Px, Py, Mxx, Myy, Mxy)
-    _scale_rows(acc, a, b)
+        _scatter_point(tab, g, acc, Px, Py, Mxx, Myy, Mxy, unroll)
+    _scale_rows(acc, a, b, unroll)
     return acc, We
 
 
 @ti.func
-def _scatter_point(tab: ti.template(), g, acc: ti.template(), Px, Py, Mxx, Myy, Mxy):
-    """acc_k += Px Nh_k,xi + Py Nh_k,eta + ... over the 12 nodal vectors (before the s_k factors),
-    unrolled (the accumulator stays in registers)."""
-    for k in ti.static(range(N_VEC)):
-        _scatter_k(tab, g, k, acc, Px, Py, Mxx, Myy, Mxy)
+def _scatter_point(tab: ti.template(), g, acc: ti.template(), Px, Py, Mxx, Myy, Mxy, unroll: ti.template()):
+    """acc_k += Px Nh_k,xi + Py Nh_k,eta + ... over the 12 nodal vectors (before the s_k factors);
+    unrolled, the accumulator stays in registers."""
+    if ti.static(unroll):
+        for k in ti.static(range(N_VEC)):
+            _scatter_k(tab, g, k, acc, Px, Py, Mxx, Myy, Mxy)
+    else:
+        for k in range(N_VEC):
+            _scatter_k(tab, g, k, acc, Px, Py, Mxx, Myy, Mxy)
 
 
 @ti.func
@@ -261,10 +270,14 @@ def _scatter_k(tab: ti.template(), g, k, acc: ti.template(), Px, Py, Mxx, Myy, M
 
 
 @ti.func
-def _scale_rows(acc: ti.template(), a, b):
-    """The gradient factors s_k = [1, a, b] of the element-force rows (unrolled)."""
-    for k in ti.static(range(N_VEC)):
-        _scale_row_k(k, a, b, acc)
+def _scale_rows(acc: ti.template(), a, b, unroll: ti.template()):
+    """The gradient factors s_k = [1, a, b] of the element-force rows."""
+    if ti.static(unroll):
+        for k in ti.static(range(N_VEC)):
+            _scale_row_k(k, a, b, acc)
+    else:
+        for k in range(N_VEC):
+            _scale_row_k(k, a, b, acc)
 
 
 @ti.func
@@ -277,18 +290,24 @@ def _scale_row_k(k, a, b, acc: ti.template()):
 @ti.kernel
 def force_gather(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_tab, geo: _nd_geo,
                  stiff: _nd_stiff, node_ptr: _nd_i32, node_slot: _nd_i32, fe: _nd_2,
-                 force: _nd_1, We: _nd_1, n_gp: ti.template()):
+                 force: _nd_1, We: _nd_1, n_gp: ti.template(), unroll: ti.template()):
     """Race-free elastic force dU/dq: element forces into fe, then every node sums its elements' rows in
     slot order; element energies into We (summed by numpy in element order). Bit-for-bit reproducible."""
+    ti.loop_config(serialize=not unroll)  # the compact variant (small meshes): one thread
     for e in range(conn.shape[0]):
         a = size[e, 0]
         b = size[e, 1]
-        qe, ue = _gather(q, q0, conn, e, a, b, True)
-        acc, W = _element_force(e, qe, ue, a, b, tab, geo, stiff, n_gp)
-        for k in ti.static(range(N_VEC)):  # static (12 x 3, each under Taichi's unrolling warning
-            for c in ti.static(range(3)):  # limit of 32): acc stays in registers
-                fe[e, 3 * k + c] = acc[3 * k + c]
+        qe, ue = _gather(q, q0, conn, e, a, b, unroll)
+        acc, W = _element_force(e, qe, ue, a, b, tab, geo, stiff, n_gp, unroll)
+        if ti.static(unroll):
+            for k in ti.static(range(N_VEC)):  # static (12 x 3, each under Taichi's unrolling warning
+                for c in ti.static(range(3)):  # limit of 32): acc stays in registers
+                    fe[e, 3 * k + c] = acc[3 * k + c]
+        else:
+            for i in range(N_COORD):
+                fe[e, i] = acc[i]
         We[e] = W
+    ti.loop_config(serialize=not unroll)  # the compact variant (small meshes): one thread
     for n in range(node_ptr.shape[0] - 1):
         f = ti.Vector.zero(float, 9)
         for p in range(node_ptr[n], node_ptr[n + 1]):
@@ -303,13 +322,14 @@ def force_gather(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_tab,
 
 @ti.kernel
 def force_atomic(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_tab, geo: _nd_geo,
-                 stiff: _nd_stiff, force: _nd_1, We: _nd_1, n_gp: ti.template()):
+                 stiff: _nd_stiff, force: _nd_1, We: _nd_1, n_gp: ti.template(), unroll: ti.template()):
     """Elastic force with atomic adds into ``force`` (passed zeroed); the last bits vary between runs."""
+    ti.loop_config(serialize=not unroll)  # the compact variant (small meshes): one thread
     for e in range(conn.shape[0]):
         a = size[e, 0]
         b = size[e, 1]
-        qe, ue = _gather(q, q0, conn, e, a, b, True)
-        acc, W = _element_force(e, qe, ue, a, b, tab, geo, stiff, n_gp)
+        qe, ue = _gather(q, q0, conn, e, a, b, unroll)
+        acc, W = _element_force(e, qe, ue, a, b, tab, geo, stiff, n_gp, unroll)
         for k in ti.static(range(N_VEC)):  # static: acc stays in registers
             d = 9 * conn[e, k // 3] + 3 * (k % 3)
             for c in ti.static(range(3)):
@@ -320,12 +340,13 @@ def force_atomic(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_tab,
 @ti.kernel
 def tangent_columns(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_tab, geo: _nd_geo,
                     stiff: _nd_stiff, interp: _nd_interp, fbase: _nd_2, Ke: _nd_3,
-                    rel: float, central: ti.i32, n_gp: ti.template()):
+                    rel: float, central: ti.i32, n_gp: ti.template(), unroll: ti.template()):
     """Element Hessians K_e = d2U_e/dq_e^2 (n_elem, 36, 36) by finite differences of the element force."""
     # 1. per element: the interpolants of the unperturbed state at every Gauss point (run-time loops:
     #    compiled in a fraction of the unrolled version's time, run once per tangent). The unperturbed
     #    element forces fbase (forward differences) are the force kernel's element blocks, computed by
     #    the caller (a copy of the element force here doubled the kernel's compile time)
+    ti.loop_config(serialize=not unroll)  # the compact variant (small meshes): one thread
     for e in range(conn.shape[0]):
         a = size[e, 0]
         b = size[e, 1]
@@ -343,6 +364,7 @@ def tangent_columns(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_t
     #    multiply-adds per Gauss point, not a gather and 180. Each thread owns column j of K_e, in a
     #    local 36-vector: no atomics. The scatter over the 12 nodal vectors is unrolled (the column
     #    stays in registers).
+    ti.loop_config(serialize=not unroll)  # the compact variant (small meshes): one thread
     for e, j in ti.ndrange(conn.shape[0], N_COORD):
         a = size[e, 0]
         b = size[e, 1]
@@ -370,15 +392,19 @@ def tangent_columns(q: _nd_1, q0: _nd_1, conn: _nd_conn, size: _nd_2, tab: _nd_t
                 ryy = ti.Vector([p[9], p[10], p[11]]) + (t[3] * ib * ib) * ec
                 rxy = ti.Vector([p[12], p[13], p[14]]) + (t[4] * ia * ib) * ec
                 Px, Py, Mxx, Myy, Mxy, W = _point(geo[e, g], stiff[e, g], ia, ib, ux, uy, rxx, ryy, rxy)
-                _scatter_point(tab, g, acc, Px, Py, Mxx, Myy, Mxy)
+                _scatter_point(tab, g, acc, Px, Py, Mxx, Myy, Mxy, unroll)
             col += sign * acc
-        _scale_rows(col, a, b)
+        _scale_rows(col, a, b, unroll)
         # 3. the difference quotient of column j: (f(+h) - f(0)) / h or (f(+h) - f(-h)) / (2 h)
         base = 1.0 - central  # fbase enters forward differences only
         inv = 1.0 / ((1.0 + central) * h)
-        for k2 in ti.static(range(N_VEC)):
-            for c in ti.static(range(3)):
-                i = 3 * k2 + c
+        if ti.static(unroll):
+            for k2 in ti.static(range(N_VEC)):
+                for c in ti.static(range(3)):
+                    i = 3 * k2 + c
+                    Ke[e, i, j] = (col[i] - base * fbase[e, i]) * inv
+        else:
+            for i in range(N_COORD):
                 Ke[e, i, j] = (col[i] - base * fbase[e, i]) * inv
 
 
@@ -404,20 +430,30 @@ class ThinPlateKernels:
         then each node sums its elements' entries in a fixed order, so the force is bit-for-bit the same
         on every run and thread count. "atomic": each element adds its entries with atomic adds (the
         order, and so the last bits, vary between runs). docs/performance.md measures both.
+    unroll : bool, optional
+        The kernel variant: unrolled loops over the 12 nodal vectors (the element's vectors stay in
+        registers: the fast one per element) or compact run-time loops (about 1.7x slower per element,
+        a fraction of the per-process start-up). Default: unrolled from ``UNROLL_MIN_ELEMENTS`` elements.
     """
 
     ASSEMBLY = ("gather", "atomic")
 
-    def __init__(self, mesh, material, gauss: int = 4, assembly: str = "gather"):
+    def __init__(self, mesh, material, gauss: int = 4, assembly: str = "gather", unroll: bool | None = None):
         self.gauss = check_int("gauss", gauss, 2, 10)
         self.assembly = check_choice("assembly", assembly, self.ASSEMBLY)
         self.n_elem = ne = mesh.n_elements
+        # the kernel variant: unrolled (fast per element) or compact (a fraction of the start-up)
+        self.unroll = bool(ne >= UNROLL_MIN_ELEMENTS) if unroll is None else bool(unroll)
         self.n_gp = ng = self.gauss**2
         self.n_dofs = mesh.n_dofs
         self.n_nodes = mesh.n_nodes
         self.np_float = np.float32 if _default_fp_is_f32() else np.float64  # numpy type of Taichi's float
         self.eps_machine = float(np.finfo(self.np_float).eps)
         fp = self.np_float
+        # On the CPU every array is a numpy array that this object owns and updates in place, so the
+        # launches are bound once (ancf_taichi/launch.py); elsewhere the constant data live on the device
+        # as Taichi ndarrays and each launch is an ordinary kernel call.
+        self.host_arrays = bound_launch_available()
 
         ref = reference_geometry(mesh, self.gauss)
         self.reference = ref
@@ -426,30 +462,45 @@ class ThinPlateKernels:
         slots = np.argsort(mesh.elements.reshape(-1), kind="stable")  # (element * 4 + local node), by node
         counts = np.bincount(mesh.elements.reshape(-1), minlength=self.n_nodes)
 
-        def nd(array, dtype, element_shape=()):
-            array = np.ascontiguousarray(array, dtype=dtype)
-            shape = array.shape[: array.ndim - len(element_shape)]
-            ti_dtype = ti.i32 if dtype == np.int32 else float
-            if element_shape:
-                ti_dtype = (ti.types.vector(element_shape[0], ti_dtype) if len(element_shape) == 1
-                            else ti.types.matrix(*element_shape, ti_dtype))
-            out = ti.ndarray(ti_dtype, shape=shape)
-            out.from_numpy(array)
-            return out
-
-        self._q0 = nd(mesh.nodes.reshape(-1), fp)
-        self._conn = nd(mesh.elements, np.int32)
-        self._size = nd(mesh.size, fp)
-        self._tab = nd(np.moveaxis(tables[1:], 0, -1), fp, (5,))  # (n_gp, 12, 5) N_xi .. N_xieta
-        self._geo = nd(geo, fp, (N_GEO,))
-        self._node_ptr = nd(np.concatenate([[0], np.cumsum(counts)]), np.int32)
-        self._node_slot = nd(slots if slots.size else np.zeros(1), np.int32)
-        self._fe = ti.ndarray(float, shape=(ne, N_COORD))  # element forces (gather assembly)
+        self._q0 = self._array(mesh.nodes.reshape(-1), fp)
+        self._conn = self._array(mesh.elements, np.int32)
+        self._size = self._array(mesh.size, fp)
+        self._tab = self._array(np.moveaxis(tables[1:], 0, -1), fp, (5,))  # (n_gp, 12, 5) N_xi .. N_xieta
+        self._geo = self._array(geo, fp, (N_GEO,))
+        self._node_ptr = self._array(np.concatenate([[0], np.cumsum(counts)]), np.int32)
+        self._node_slot = self._array(slots if slots.size else np.zeros(1), np.int32)
+        self._fe = self._array(np.zeros((ne, N_COORD)), fp)  # element forces (gather assembly)
         self._stiff = None
-        self._interp = None  # tangent work arrays, allocated on the first tangent
         self.set_material(material)
+        # the launch buffers: coordinates in, force, element energies and element tangents out
+        self._q = np.zeros(self.n_dofs, dtype=fp)
+        self._force = np.zeros(self.n_dofs, dtype=fp)
+        self._We = np.zeros(ne, dtype=fp)
+        common = (self._q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff)
+        if self.assembly == "gather":
+            self._force_launch = BoundLaunch(force_gather, *common, self._node_ptr, self._node_slot,
+                                             self._fe, self._force, self._We, ng, self.unroll,
+                                             bind=self.host_arrays)
+        else:
+            self._force_launch = BoundLaunch(force_atomic, *common, self._force, self._We, ng, self.unroll,
+                                             bind=self.host_arrays)
+        self._tangent_launch = None  # made on the first tangent, with its work arrays
         self.compile_times: dict = {}
         self._energy_q = None  # the full q whose strain energy _energy_sum holds (set by the force call)
+
+    def _array(self, array, dtype, element_shape=()):
+        """A constant kernel argument: numpy (CPU, bound launches) or a Taichi ndarray (a device)."""
+        array = np.ascontiguousarray(array, dtype=dtype)
+        if self.host_arrays:
+            return array
+        shape = array.shape[: array.ndim - len(element_shape)]
+        ti_dtype = ti.i32 if dtype == np.int32 else float
+        if element_shape:
+            ti_dtype = (ti.types.vector(element_shape[0], ti_dtype) if len(element_shape) == 1
+                        else ti.types.matrix(*element_shape, ti_dtype))
+        out = ti.ndarray(ti_dtype, shape=shape)
+        out.from_numpy(array)
+        return out
 
     # -- section ----------------------------------------------------------------------------------------
     def set_material(self, material) -> None:
@@ -462,9 +513,13 @@ class ThinPlateKernels:
         self.section = section
         ref = self.reference
         S_cov = covariant_stiffness(ref, section)  # (n_elem, n_gp, 6, 6)
+        packed = np.ascontiguousarray(S_cov[:, :, _I, _J], dtype=self.np_float)
         if self._stiff is None:
-            self._stiff = ti.ndarray(ti.types.vector(21, float), shape=(self.n_elem, self.n_gp))
-        self._stiff.from_numpy(np.ascontiguousarray(S_cov[:, :, _I, _J], dtype=self.np_float))
+            self._stiff = self._array(packed, self.np_float, (21,))
+        elif self.host_arrays:
+            np.copyto(self._stiff, packed)  # in place: the bound launches hold its address
+        else:
+            self._stiff.from_numpy(packed)
 
     # -- calls ------------------------------------------------------------------------------------------
     def _timed(self, name, fn, *args):
@@ -476,20 +531,21 @@ class ThinPlateKernels:
             self.compile_times[name] = time.perf_counter() - t0  # compile (or cache load) + first run
         return out
 
-    def _as_q(self, q_full: np.ndarray) -> np.ndarray:
-        q = np.ascontiguousarray(q_full, dtype=self.np_float)
-        if q.shape != (self.n_dofs,):
-            raise ValueError(f"q has shape {q.shape}, expected ({self.n_dofs},)")
-        return q
+    def _load_q(self, q_full: np.ndarray) -> None:
+        q_full = np.asarray(q_full)
+        if q_full.shape != (self.n_dofs,):
+            raise ValueError(f"q has shape {q_full.shape}, expected ({self.n_dofs},)")
+        np.copyto(self._q, q_full)
 
     def launch_force(self, q: np.ndarray, force: np.ndarray, We: np.ndarray) -> None:
-        """One force-kernel launch: q, force (n_dofs,) and We (n_elem,) arrays of the Taichi float type
-        (force zeroed for atomic assembly). The benchmarks time this kernel-only call."""
+        """One ordinary force-kernel launch on the caller's arrays q, force (n_dofs,) and We (n_elem,) of
+        the Taichi float type (force zeroed for atomic assembly). The model uses the bound launch of
+        ``gradient``; the benchmarks time this one beside it."""
         common = (q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff)
         if self.assembly == "gather":
-            force_gather(*common, self._node_ptr, self._node_slot, self._fe, force, We, self.n_gp)
+            force_gather(*common, self._node_ptr, self._node_slot, self._fe, force, We, self.n_gp, self.unroll)
         else:
-            force_atomic(*common, force, We, self.n_gp)
+            force_atomic(*common, force, We, self.n_gp, self.unroll)
 
     def gradient(self, q_full: np.ndarray) -> np.ndarray:
         """(n_dofs,) dU/dq at the full coordinates q (the elastic force is its negative).
@@ -497,13 +553,13 @@ class ThinPlateKernels:
         The force kernel sums the strain energy as well; a following ``strain_energy`` at the same q (the
         integrators' energy balance after each step) returns it without another pass over the elements.
         """
-        q = self._as_q(q_full)
-        We = np.empty(self.n_elem, dtype=self.np_float)
-        force = np.zeros(self.n_dofs, dtype=self.np_float)
-        self._timed("force", self.launch_force, q, force, We)
-        self._energy_sum = float(np.sum(We, dtype=np.float64))  # in element order: reproducible
+        self._load_q(q_full)
+        if self.assembly == "atomic":
+            self._force.fill(0.0)
+        self._timed("force", self._force_launch)
+        self._energy_sum = float(np.sum(self._We, dtype=np.float64))  # in element order: reproducible
         self._energy_q = np.array(q_full, dtype=np.float64)
-        return force if force.dtype == np.float64 else force.astype(np.float64)
+        return self._force.astype(np.float64)  # a copy: the buffer is the next launch's output
 
     def strain_energy(self, q_full: np.ndarray) -> float:
         """U (J) at the full coordinates q (from the force kernel, which sums the element energies)."""
@@ -524,20 +580,40 @@ class ThinPlateKernels:
         central = 1 if scheme == "central" else 0
         if rel_step is None:
             rel_step = self.eps_machine ** (1.0 / 3.0 if central else 0.5)
-        Ke = np.empty((self.n_elem, N_COORD, N_COORD), dtype=self.np_float)
-        self._timed("tangent", self.launch_tangent, self._as_q(q_full), Ke, float(rel_step), central)
-        return Ke if Ke.dtype == np.float64 else Ke.astype(np.float64)
+        self._load_q(q_full)
+        if self._tangent_launch is None:
+            self._interp = self._array(np.zeros((self.n_elem, self.n_gp, 15)), self.np_float, (15,))
+            self._Ke = np.zeros((self.n_elem, N_COORD, N_COORD), dtype=self.np_float)
+            self._tangent_launch = BoundLaunch(
+                tangent_columns, self._q, self._q0, self._conn, self._size, self._tab, self._geo,
+                self._stiff, self._interp, self._fe, self._Ke, float(rel_step), central, self.n_gp,
+                self.unroll, bind=self.host_arrays)
+            self._base_launch = self._force_launch
+            if self.assembly == "atomic":  # the element blocks come from the gather kernel
+                self._base_launch = BoundLaunch(
+                    force_gather, self._q, self._q0, self._conn, self._size, self._tab, self._geo,
+                    self._stiff, self._node_ptr, self._node_slot, self._fe, np.zeros_like(self._force),
+                    np.zeros_like(self._We), self.n_gp, self.unroll, bind=self.host_arrays)
+        self._tangent_launch.set_scalar(10, float(rel_step))
+        self._tangent_launch.set_scalar(11, central)
+        self._timed("tangent", self._run_tangent, central)
+        return self._Ke.astype(np.float64)  # a copy: the buffer is the next launch's output
+
+    def _run_tangent(self, central: int) -> None:
+        if not central:  # the unperturbed element forces into self._fe (from self._q, as the tangent)
+            self._base_launch()
+        self._tangent_launch()
 
     def launch_tangent(self, q: np.ndarray, Ke: np.ndarray, rel_step: float, central: int) -> None:
-        """One tangent-kernel launch into Ke (n_elem, 36, 36) (the benchmarks time this kernel-only call)."""
-        if self._interp is None:
-            self._interp = ti.ndarray(ti.types.vector(15, float), shape=(self.n_elem, self.n_gp))
-        if not central:  # the unperturbed element forces, into self._fe
+        """One ordinary tangent-kernel launch into the caller's Ke (n_elem, 36, 36) (benchmarks)."""
+        if self._tangent_launch is None:
+            self.element_tangents(q, "central" if central else "forward", rel_step)
+        if not central:
             force_gather(q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff, self._node_ptr,
                          self._node_slot, self._fe, np.empty(self.n_dofs, dtype=self.np_float),
-                         np.empty(self.n_elem, dtype=self.np_float), self.n_gp)
+                         np.empty(self.n_elem, dtype=self.np_float), self.n_gp, self.unroll)
         tangent_columns(q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff, self._interp,
-                        self._fe, Ke, float(rel_step), int(central), self.n_gp)
+                        self._fe, Ke, float(rel_step), int(central), self.n_gp, self.unroll)
 
 
 def _default_fp_is_f32() -> bool:
@@ -545,70 +621,3 @@ def _default_fp_is_f32() -> bool:
 
     key = taichi_settings()
     return key is not None and key[1] == "f32"
-
-
-class TangentAssembler:
-    """Assembles (n_elem, m, m) element matrices into a symmetric scipy CSR matrix.
-
-    ``element_dofs`` (n_elem, m): the full coordinates of each element's rows (m = 36 for the plate
-    element; other energy terms, such as junctions, bring their own m). The COO -> CSR index pattern is
-    computed once. With ``B`` (q = B q_free + q_fixed) whose rows hold at most one entry (free, tied with
-    a factor, or fixed), the matrix is assembled directly in the free coordinates: K_red = B^T K B
-    without forming K. Element matrices are symmetrised, (K_e + K_e^T)/2, since the exact Hessian is
-    symmetric and the finite-difference one only nearly so.
-    """
-
-    def __init__(self, element_dofs: np.ndarray, n_dofs: int, B=None):
-        element_dofs = np.asarray(element_dofs)
-        ne, m = element_dofs.shape
-        rows = np.repeat(element_dofs, m, axis=1).reshape(-1)  # (ne*m*m,) row of entry (e,i,j)
-        cols = np.tile(element_dofs, (1, m)).reshape(-1)
-        weight = None
-        n = n_dofs
-        self.general_B = None
-        if B is not None and np.diff(B.tocsr().indptr).max(initial=0) > 1:
-            # rows with several entries (the rotation clamp's combinations): assemble the full matrix,
-            # then B^T K B
-            self.general_B = B.tocsr()
-            self._full = TangentAssembler(element_dofs, n_dofs, None)
-            self.shape = (B.shape[1], B.shape[1])
-            return
-        if B is not None:
-            B = B.tocsr()
-            counts = np.diff(B.indptr)
-            col_of = np.full(n_dofs, -1, dtype=np.int64)
-            fac_of = np.zeros(n_dofs)
-            has = counts == 1
-            col_of[has] = B.indices[B.indptr[:-1][has]]
-            fac_of[has] = B.data[B.indptr[:-1][has]]
-            keep = (col_of[rows] >= 0) & (col_of[cols] >= 0)
-            weight = fac_of[rows[keep]] * fac_of[cols[keep]]
-            rows, cols = col_of[rows[keep]], col_of[cols[keep]]
-            self.keep = keep
-            n = B.shape[1]
-        else:
-            self.keep = None
-        keys = rows.astype(np.int64) * n + cols
-        uniq, inv = np.unique(keys, return_inverse=True)
-        self.inverse = inv.reshape(-1)
-        self.weight = weight
-        self.indices = (uniq % n).astype(np.int32)
-        self.indptr = np.searchsorted(uniq // n, np.arange(n + 1)).astype(np.int32)
-        self.nnz = uniq.size
-        self.shape = (n, n)
-        self.n_elem = ne
-
-    def assemble(self, Ke: np.ndarray, symmetrise: bool = True):
-        import scipy.sparse as sp
-
-        if self.general_B is not None:
-            K = self._full.assemble(Ke, symmetrise)
-            return (self.general_B.T @ K @ self.general_B).tocsr()
-
-        if symmetrise:
-            Ke = 0.5 * (Ke + np.swapaxes(Ke, 1, 2))
-        vals = Ke.reshape(-1)
-        if self.keep is not None:
-            vals = vals[self.keep] * self.weight
-        data = np.bincount(self.inverse, weights=vals, minlength=self.nnz)
-        return sp.csr_matrix((data, self.indices.copy(), self.indptr.copy()), shape=self.shape)
