@@ -102,3 +102,17 @@ def test_modes_and_gravity_sag_of_a_modest_iea15_model_against_the_beam(tmp_path
     log.info("tip under flapwise weight: ANCF %s m, beam (%.4f, %.4f) m", np.round(u, 4), -ub, -vb)
     assert -u[0] == pytest.approx(ub, rel=0.03)
     assert -u[1] == pytest.approx(vb, rel=0.10)
+
+
+def test_geometry_verb_reports_mass_sections_and_layup_fields(tmp_path):
+    from ancf_taichi.analyses.geometry import run_geometry
+
+    case = Case.from_dict({"geometry": {**BASE, "sections": 8, "elements_around": 20},
+                           "output": {"dir": str(tmp_path), "plots": False, "vtk": True}})
+    s = run_geometry(case)
+    assert s["model"]["kind"] == "windio"
+    assert abs(s["mass_check"]["relative"]) < 0.05  # coarse; 2 % is checked at 20 x 32 in test_windio_mesh
+    assert len(s["section_deviation"]) == 10 and set(s["webs"]) == {"web0", "web1"}
+    vtu = (tmp_path / "reference.vtu").read_text()
+    for field in ("layup_id", "thickness", "areal_density", "n_plies", "skin"):
+        assert f'Name="{field}"' in vtu

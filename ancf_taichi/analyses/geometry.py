@@ -37,7 +37,12 @@ def _windio_geometry(case, mesh, out, files) -> dict:
         rep = mass_report(mesh, skin)
         res["mass"] = rep["model_kg"]
         res["mass_check"] = rep
-        res["layups"] = {str(k): int(v) for k, v in zip(*np.unique(skin.data["layup"], return_counts=True))}
+        names, index = np.unique(skin.data["layup"], return_inverse=True)
+        res["layups"] = {str(k): int(v) for k, v in zip(names, np.bincount(index))}
+        res["layup_ids"] = {str(k): i for i, k in enumerate(names)}  # the VTK cell field layup_id
+        res["_cell_data"] = {"layup_id": index.astype(float), "thickness": skin.data["thickness"],
+                             "areal_density": skin.data["areal_density"],
+                             "n_plies": np.array([len(lam.plies) for lam in skin.laminates], float)}
     if case.output.plots:
         from ..viz.windio import plot_mass_distribution, plot_windio_blade, plot_windio_sections
 
@@ -86,8 +91,9 @@ def run_geometry(case) -> dict:
         from ..viz.geometry import plot_blade
 
         files["plate_png"] = str(plot_blade(mesh, out / "plate.png", title="plate"))
+    cells = summary.pop("_cell_data", None)  # windIO layup fields (layup_id, thickness, ...)
     if case.output.vtk:
-        files["vtu"] = str(write_surface_vtu(out / "reference.vtu", mesh,
+        files["vtu"] = str(write_surface_vtu(out / "reference.vtu", mesh, cell_data=cells,
                                              subdivisions=case.output.vtk_subdivisions))
     summary["files"] = files
     summary["output_dir"] = str(out)
