@@ -115,6 +115,7 @@ class GeometryConfig:
     webs: bool = True
     te_min_width: float = 0.002  # chords: sharp TEs are opened to a panel this wide
     min_gap: float = 0.004  # nd arc: nearly coincident region boundaries are spread to this
+    min_width_ratio: float = 0.7  # each region keeps this fraction of its mean width along the span
     thickness_at: str = "centre"  # layer thickness at the element centre or its span "mean"
     laminate_curvature: bool = True  # plies' area scaled by (1 + kappa z) (materials/windio_layup.py)
     isotropic_fallback: bool = False  # a file without internal structure: the [material] shell
@@ -191,7 +192,7 @@ class GeometryConfig:
         return WindioMeshOptions(sections=self.sections, elements_around=self.elements_around,
                                  element_size=self.element_size, elements_per_web=self.elements_per_web,
                                  webs=self.webs, te_min_width=self.te_min_width, min_gap=self.min_gap,
-                                 thickness_at=self.thickness_at)
+                                 min_width_ratio=self.min_width_ratio, thickness_at=self.thickness_at)
 
     def _check_windio(self) -> None:
         """kind = 'windio': the file (resolved, not read: that happens once, in build_mesh) and the mesh

@@ -104,7 +104,7 @@ def test_planform_read_back(mesh15, iea15):
 def test_every_element_lies_in_one_region(mesh15, iea15):
     """No edge of a layer with thickness lies inside an element, except by the distance the mesh spread
     nearly coincident or crossing edges at that span position (an inner skin ending next to a TE
-    reinforcement, crossing it along the span); that distance stays below 0.01 nd (2 % of the chord)
+    reinforcement, crossing it along the span); that distance stays below 0.02 nd (4 % of the chord)
     where the spread edges carry thickness."""
     m, kp = mesh15, mesh15.info["keypoints"]
     edges = []
@@ -126,7 +126,7 @@ def test_every_element_lies_in_one_region(mesh15, iea15):
             assert not lo + tol < v < hi - tol, (e, ly.name, lo, v, hi)
             if lo + 1e-6 < v < hi - 1e-6:
                 n_inside += 1
-                assert min(v - lo, hi - v) < 0.01
+                assert min(v - lo, hi - v) < 0.02
     log.info("%d layer edges lie within min_gap / 2 inside an element", n_inside)
 
 

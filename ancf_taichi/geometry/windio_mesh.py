@@ -57,7 +57,7 @@ log = logging.getLogger(__name__)
 
 EDGE_TIE_COMPONENTS = (0, 1, 2, 6, 7, 8)  # r, r_y: the junction edge runs along the span
 FD_STEP = 1e-5  # in s, for r_y
-MIN_WIDTH_RATIO = 0.5  # smallest interval width along the span, relative to its mean (Keypoints)
+MIN_WIDTH_RATIO = 0.7  # smallest interval width along the span, relative to its mean (Keypoints)
 PART_IDS = {"skin": 0, "te_panel": 1}  # webs: 2, 3, ... in the file's order
 
 
@@ -161,7 +161,9 @@ class Keypoints:
         probe = np.linspace(0.0, 1.0, 101)
         funcs, names = [], []
 
-        def add(dist, name):
+        active: list = []  # per keypoint: the span range where one of its layers (or its web) exists
+
+        def add(dist, name, span):
             if dist is None:
                 return None
             f = dist  # linear in s, as the file's thicknesses (Distribution.__call__)
@@ -170,21 +172,34 @@ class Keypoints:
                 return None  # the TE itself
             for k, g in enumerate(funcs):
                 if _same(f, g, probe):
+                    if span is not None:
+                        lo, hi = active[k] if active[k] is not None else span
+                        active[k] = (min(lo, span[0]), max(hi, span[1]))
                     return k
             funcs.append(f)
             names.append(name)
+            active.append(span)
             return len(funcs) - 1
 
         self.layer_arcs = {}
         for ly in bd.layers:
             if ly.web is None:
                 self.layer_arcs[ly.name] = (ly.start_nd_arc, ly.end_nd_arc)
-                add(ly.start_nd_arc, f"{ly.name}.start")
-                add(ly.end_nd_arc, f"{ly.name}.end")
+                span = layer_span_range(ly)
+                add(ly.start_nd_arc, f"{ly.name}.start", span)
+                add(ly.end_nd_arc, f"{ly.name}.end", span)
         self.web_keys = {}
         for w in webs:
-            self.web_keys[w.name] = (add(w.start_nd_arc, f"{w.name}.start"), add(w.end_nd_arc, f"{w.name}.end"))
-        self.funcs, self.names = funcs, names
+            span = web_span_range(bd, w.name)
+            self.web_keys[w.name] = (add(w.start_nd_arc, f"{w.name}.start", span),
+                                     add(w.end_nd_arc, f"{w.name}.end", span))
+        # a boundary follows the file only where its layer (or web) exists; beyond, it keeps the
+        # position it has at the end of that range (a region without thickness needs no true edge, and
+        # one that vanishes at the root or tip would otherwise become a sliver)
+        self.file_funcs = funcs
+        self.active = [a if a is not None else (0.0, 1.0) for a in active]
+        self.funcs = [_frozen(f, lo, hi) for f, (lo, hi) in zip(funcs, self.active)]
+        self.names = names
         self._arc = {ly: (a if a is not None else (lambda s: 0.0), b if b is not None else (lambda s: 1.0))
                      for ly, (a, b) in self.layer_arcs.items()}
         # the smallest width of each interval: min_gap, and MIN_WIDTH_RATIO of its mean width along the
@@ -264,6 +279,21 @@ class Keypoints:
             if inside:
                 out.append(name)
         return out
+
+
+def _frozen(f, lo: float, hi: float):
+    """f(s) inside [lo, hi], f(lo) before and f(hi) after."""
+    return lambda s: f(np.clip(s, lo, hi))
+
+
+def layer_span_range(layer) -> tuple[float, float] | None:
+    """(s0, s1): where the layer has thickness, in the sense of the file's linear interpolation (from the
+    last grid point of zero thickness before the first positive one to the first after the last)."""
+    g, t = layer.thickness.grid, layer.thickness.values
+    pos = np.nonzero(t > 0)[0]
+    if pos.size == 0:
+        return None
+    return float(g[max(pos[0] - 1, 0)]), float(g[min(pos[-1] + 1, g.size - 1)])
 
 
 def web_span_range(bd, web_name: str) -> tuple[float, float] | None:
