@@ -162,24 +162,39 @@ class Rotor:
                 "pitch_deg": self.cfg.pitch_deg, "azimuth_deg": self.cfg.azimuth_deg}
 
 
+def check_rotor_case(case) -> None:
+    """InputError, before anything is built, for the constraints a [rotor] transient cannot turn with the
+    hub (:func:`check_rotor_constraints`)."""
+    g = case.geometry
+    if g.root_clamp != "full":
+        raise InputError(f"geometry.root_clamp = {g.root_clamp!r} with a [rotor] transient: use 'full' (steady "
+                         "state, modes and campbell take both); the rotation clamp's condition n . r_y = 0 "
+                         "would have to turn with the hub, which makes the mass matrix B^T M B "
+                         "time-dependent")
+    if g.reduced_order:
+        raise InputError("geometry.reduced_order = true with a [rotor] transient: use false (steady state, "
+                         "modes and campbell take it); it holds single gradient components, which cannot "
+                         "turn with the hub")
+
+
 def check_rotor_constraints(model, transient: bool = True) -> np.ndarray:
     """(n_dofs,) bool mask of the held rows; InputError where the constraints do not turn with the hub.
 
     In the hub's frame (steady state, modes) the constraints are constant, so any clamp works. For the
-    transient the held rows must be whole 3-vectors (positions or gradients; the reduced-order model
-    holds single components) and in inertial coordinates no row of B may mix coordinates (the rotation
-    clamp holds a normal slope n . r_y = 0 with n fixed in space, which would have to turn with the hub).
+    transient the held rows must be whole 3-vectors (positions or gradients; the reduced-order model and
+    the simply supported plate hold single components) and in inertial coordinates no row of B may mix
+    coordinates (the rotation clamp holds a normal slope n . r_y = 0 with n fixed in space; turning it with
+    the hub, B(t) = R(t) B0 on those rows only, would make B^T M B time-dependent). Ties (skin junctions)
+    copy whole 3-vectors with one factor, which commutes with the rotation.
     """
     B = model.B.tocsr()
     held = np.diff(B.indptr) == 0
-    if transient and B.nnz and np.any(np.diff(B.indptr) > 1):
-        raise InputError("geometry.root_clamp = 'rotation' with a [rotor] transient: only 'full' is "
-                         "supported there (the rotation clamp holds a normal slope fixed in space)")
     whole = held.reshape(-1, 3)
-    if transient and np.any(whole.any(axis=1) != whole.all(axis=1)):
-        raise InputError("a [rotor] transient cannot turn single held components (geometry.root_clamp = "
-                         "'rotation' or reduced_order = true hold them fixed in space): use root_clamp = "
-                         "'full' and reduced_order = false")
+    mixed = B.nnz and np.any(np.diff(B.indptr) > 1)
+    if transient and (mixed or np.any(whole.any(axis=1) != whole.all(axis=1))):
+        raise InputError("a [rotor] transient needs constraints that turn with the hub: whole nodal vectors "
+                         "held (root_clamp = 'full', reduced_order = false, no simply supported edge); this "
+                         "model's constraints mix or hold single components, fixed in space")
     return held
 
 
@@ -208,8 +223,6 @@ class PrescribedRotation:
         self.rel_fixed = np.where(self.held, model.constraints.q_fixed - self.o_vec, 0.0)
         self.t = None
         self.set_time(0.0)
-        fd = np.asarray(model.constraints.free_dofs).reshape(-1, 3)
-        self._vector_free = bool(np.all(fd[:, 0] % 3 == 0) and np.all(np.diff(fd, axis=1) == 1))
         v_full = rotor.law.speed(0.0) * rotor.apply(rotor.A, model.q0_full - self.o_vec)
         self.v0 = model.constraints.restrict(v_full + model.constraints.q_fixed)
 
@@ -244,16 +257,6 @@ class PrescribedRotation:
         """Full coordinates seen in the hub's frame: o_vec + R(t)^T (q_full - o_vec)."""
         return self.rotor.rotate(np.asarray(q_full, dtype=float), -self.rotor.law.angle(t))
 
-    def frame_rotation(self, t_from: float, t_to: float):
-        """v -> R v on free vectors, R the hub's rotation from t_from to t_to: the tangent turns with the
-        blade, K(t_to) ~ R K(t_from) R^T (exact for a rigid motion). Not used by the solvers: an HHT that
-        applied its stale iteration matrix turned this way stalled Newton in the spin-up test (the
-        reason is not found yet; docs/rotation.md)."""
-        if not self._vector_free:
-            return lambda v: v
-        R = rotation(self.rotor.axis, self.rotor.law.angle(t_to) - self.rotor.law.angle(t_from))
-        return lambda v: self.rotor.apply(R, v)
-
     # -- the solvers' contract -------------------------------------------------------------------------
     def mass(self):
         return self.model.mass()
@@ -273,14 +276,46 @@ class PrescribedRotation:
 
     # -- energy ----------------------------------------------------------------------------------------
     def energies(self, t, q, v, a) -> dict:
-        """Kinetic and strain energy (J) of the whole blade and the power (W) of the prescribed motion
-        and of the external loads at (t, q, v, a)."""
+        """The whole blade's energy terms at (t, q, v, a): kinetic and strain energy (J), the potential
+        of the constant loads (gravity, point and edge loads; J, zero at the reference), and the power (W)
+        of the prescribed motion and of the other (state- or time-dependent) loads. Module docstring;
+        :func:`energy_balance` sums them over time."""
         m = self.model
         x = self.full(q, t)
         v_full = self.full_rate(v)
         a_full = m.B @ np.asarray(a, dtype=float) + self.a_p
         Qk = m.elastic_force_full(x)
         Qe = m.external_force_full(x, t)
-        lam = m.M_full @ a_full - Qk - Qe
+        lam = m.M_full @ a_full - Qk - Qe  # the clamp reaction on the held rows (zero power elsewhere)
         return {"kinetic": 0.5 * float(v_full @ (m.M_full @ v_full)), "strain": m.strain_energy(x),
-                "power_prescribed": float(self.v_p @ lam), "power_external": float(v_full @ Qe)}
+                "potential": -float(m.Q_const @ (x - m.q0_full)),
+                "power_prescribed": float(self.v_p @ lam), "power_loads": float(v_full @ (Qe - m.Q_const))}
+
+
+#: the columns of the per-output energy record of a rotor transient (PrescribedRotation.energies)
+ENERGY_TERMS = ("kinetic", "strain", "potential", "power_prescribed", "power_loads")
+
+
+def energy_balance(t, rows) -> dict:
+    """The energy balance of a rotor transient from the terms at its output times.
+
+    ``rows``: (n_t, 5) in the order of :data:`ENERGY_TERMS`. The works are trapezoidal sums of the powers
+    over the outputs (so their error is of order dt_output^2: the outputs must resolve the spin-up); the
+    remainder E_0 + W_prescribed + W_loads - (T + U + V) is the numerical dissipation of the integrator
+    plus that quadrature error.
+    """
+    t = np.asarray(t, dtype=float)
+    r = np.asarray(rows, dtype=float).reshape(len(t), len(ENERGY_TERMS))
+    if len(t) == 0:
+        return {}
+    dt = np.diff(t)
+    W_p = float(np.sum(0.5 * dt * (r[1:, 3] + r[:-1, 3])))
+    W_l = float(np.sum(0.5 * dt * (r[1:, 4] + r[:-1, 4])))
+    E0 = float(r[0, 0] + r[0, 1] + r[0, 2])
+    E = float(r[-1, 0] + r[-1, 1] + r[-1, 2])
+    num = E0 + W_p + W_l - E
+    scale = max(abs(E0) + abs(W_p) + abs(W_l), abs(E), 1e-300)
+    return {"basis": "whole blade, inertial frame (free and prescribed coordinates)",
+            "kinetic_energy": float(r[-1, 0]), "strain_energy": float(r[-1, 1]),
+            "potential_energy": float(r[-1, 2]), "prescribed_motion_work": W_p, "external_work": W_l,
+            "initial_energy": E0, "numerical_dissipation": num, "relative_imbalance": abs(num) / scale}

@@ -218,12 +218,91 @@ def test_spin_up_energy_balance_and_floating_frame_reference(tmp_path):
     assert 0.85 < tip.min() / ref.min() < 1.0
 
 
-def test_transient_with_rotation_clamp_is_refused():
-    from ancf_taichi.analyses.transient import run_transient
+@pytestmark_ti
+def test_fixed_step_spin_up_runs_through(tmp_path):
+    """Fixed-step HHT (h = 5 ms, alpha = -0.05) over Kane's ramp 0 to 2 rad/s in 2 s, 4 elements: before
+    the two-step Newton rate and the tangent at the predicted state (docs/time_integration.md) it stopped
+    at t = 0.34 s with "Newton too slow". The tip's lag in the hub's frame against the floating-frame
+    Rayleigh-Ritz beam with stiffening (examples/kane_spin_up.py), while below a tenth of the span."""
+    import sys
+    from pathlib import Path
 
-    case = strip_case(nx=2, omega=1.0, clamp="rotation", t_end=0.01)
+    from ancf_taichi.analyses.common import build_model
+    from ancf_taichi.rotor import PrescribedRotation, Rotor
+    from ancf_taichi.solvers.hht import HHTAlpha, output_grid
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    from kane_spin_up import floating_frame
+
+    t_end = 2.0
+    case = _kane_strip(4, t_end, 2.0, t_end, tmp_path, h=0.005)
+    model, _ = build_model(case)
+    system = PrescribedRotation(model, Rotor(case.rotor))
+    times = output_grid(0.0, t_end, 0.02)
+    tip = []
+
+    def observe(t, q, v, a):
+        tip.append(model.displacement("tip_mid", system.to_rotating(system.full(q, t), t))[1])
+
+    hht = HHTAlpha.from_config(case.solver, alpha=-0.05)
+    st = hht.integrate(system, model.q0, system.v0, t_end, times, observe)
+    assert st["t"] == t_end and st["steps"] == 400
+    tip, ref = np.array(tip), floating_frame(times, omega_s=2.0, t_s=t_end)
+    small = (np.abs(ref) < 0.8) & (times < times[np.argmin(ref)])
+    assert small.sum() > 20
+    assert np.max(np.abs(tip - ref)[small]) < 0.03 * 0.8
+    assert 0.85 < tip.min() / ref.min() < 1.0  # measured -3.29 m against -3.52 m (adaptive: the same)
+
+
+@pytestmark_ti
+def test_rotor_transient_summary_closes_the_energy_balance(tmp_path):
+    """run_transient with a [rotor] spin-up (Kane's strip, 0 to 1 rad/s in 1 s, fixed h = 5 ms, alpha =
+    -0.05) under a gravity in the plane of rotation: summary.json's energies are the whole blade's,
+    T + U + V (V the gravity potential) against the work of the prescribed motion (trapezoidal over the
+    10 ms outputs); measured imbalance 4.5e-5. (It replaces the integrator's free-coordinate balance,
+    which does not close: the strain energy of the free coordinates moves with the root.)"""
+    import json
+
+    import tomllib
+
+    from ancf_taichi.analyses.transient import run_transient
+    from ancf_taichi.io.case_toml import case_to_toml
+
+    d = tomllib.loads(case_to_toml(_kane_strip(4, 1.0, 1.0, 1.0, tmp_path, h=0.005)))
+    d["solver"].update(dt_output=0.01, alpha=-0.05)
+    d["loads"] = {"gravity": [0.0, -2.0, 0.0]}
+    summary = run_transient(Case.from_dict(d), progress=False)
+    e = json.loads((tmp_path / "summary.json").read_text())["energies"]
+    assert e == pytest.approx(summary["energies"])
+    total = e["kinetic_energy"] + e["strain_energy"] + e["potential_energy"]
+    assert e["prescribed_motion_work"] > 10.0 and e["potential_energy"] > 0.5  # J; the blade swings up
+    assert abs(total - e["initial_energy"] - e["prescribed_motion_work"] - e["external_work"]) < 2e-3 * total
+    assert e["relative_imbalance"] < 2e-3
+
+
+@pytest.mark.parametrize("geometry, words", [
+    ({"root_clamp": "rotation"}, "root_clamp = 'rotation'"),
+    ({"reduced_order": True}, "reduced_order = true"),
+])
+def test_transient_with_other_clamps_is_refused(geometry, words):
+    from ancf_taichi.analyses.transient import run_transient
     from ancf_taichi.runtime import init_taichi
 
+    case = strip_case(nx=2, omega=1.0, clamp=geometry.get("root_clamp", "full"), t_end=0.01)
+    if "reduced_order" in geometry:
+        import dataclasses
+
+        case = dataclasses.replace(case, geometry=dataclasses.replace(case.geometry, reduced_order=True))
     init_taichi("cpu", "f64", cpu_max_num_threads=2)
-    with pytest.raises(InputError, match="root_clamp"):
+    with pytest.raises(InputError) as exc:
         run_transient(case, progress=False)
+    assert words in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_transient_with_rayleigh_damping_is_refused():
+    from ancf_taichi.analyses.transient import run_transient
+
+    case = strip_case(nx=2, omega=1.0, clamp="full", t_end=0.01, rayleigh=[0.1, 0.0])
+    with pytest.raises(InputError, match="solver.rayleigh") as exc:
+        run_transient(case, progress=False)
+    assert "\n" not in str(exc.value)

@@ -53,6 +53,7 @@ class Recorder:
         self.t: list = []
         self.u: list = []       # (n_points, 3) per output
         self.q: list = []       # full coordinates per output
+        self.e: list = []       # rotor runs: the whole blade's energy terms per output (rotor.ENERGY_TERMS)
         self.vtk_stride = max(1, math.ceil(len(times) / MAX_VTK_FRAMES))
         self.vtk_entries: list = []
         self.state = None
@@ -75,6 +76,10 @@ class Recorder:
         else:  # inertial coordinates in states and VTK; displacements seen from the hub
             q_full = self.rotor_system.full(q, t)
             q_seen = self.rotor_system.to_rotating(q_full, t)
+            from ..rotor import ENERGY_TERMS
+
+            terms = self.rotor_system.energies(t, q, v, a)
+            self.e.append([terms[k] for k in ENERGY_TERMS])
         self.t.append(float(t))
         self.u.append(np.array([self.model.displacement(n, q_seen) for n in self.names]))
         self.q.append(q_full)
@@ -103,13 +108,19 @@ class Recorder:
     def records(self, n: int | None = None) -> dict:
         """The first ``n`` outputs (all by default) as arrays."""
         n = len(self.t) if n is None else n
-        return {REC_PREFIX + "t": np.array(self.t[:n]),
-                REC_PREFIX + "u": np.array(self.u[:n]).reshape(n, len(self.names), 3),
-                REC_PREFIX + "q": np.array(self.q[:n]).reshape(n, self.model.n_dofs)}
+        rec = {REC_PREFIX + "t": np.array(self.t[:n]),
+               REC_PREFIX + "u": np.array(self.u[:n]).reshape(n, len(self.names), 3),
+               REC_PREFIX + "q": np.array(self.q[:n]).reshape(n, self.model.n_dofs)}
+        if self.rotor_system is not None:
+            rec[REC_PREFIX + "e"] = np.array(self.e[:n]).reshape(n, -1)
+        return rec
 
     def trim(self) -> None:
         """Drop an output that an interrupt inside ``observe`` left half-recorded."""
         n = min(len(self.t), len(self.u), len(self.q))
+        if self.rotor_system is not None:
+            n = min(n, len(self.e))
+            del self.e[n:]
         del self.t[n:], self.u[n:], self.q[n:]
 
     def restore(self, data: dict) -> dict:
@@ -121,6 +132,8 @@ class Recorder:
         self.t = list(data[REC_PREFIX + "t"][:n])
         self.u = list(data[REC_PREFIX + "u"][:n])
         self.q = list(data[REC_PREFIX + "q"][:n])
+        if self.rotor_system is not None:
+            self.e = [list(r) for r in data[REC_PREFIX + "e"][:n]]
         self.n_state = n
         self.vtk_entries = [(float(self.t[k]), f"frame_{k:05d}.vtu") for k in range(n)
                             if k % self.vtk_stride == 0 or k == len(self.times) - 1]
@@ -171,6 +184,12 @@ class Recorder:
         energies = {k: stats.pop(k) for k in ("kinetic_energy", "strain_energy", "external_work",
                                               "damping_dissipation", "numerical_dissipation",
                                               "initial_energy") if k in stats}
+        if self.rotor_system is not None:
+            # the integrator's balance is that of the free coordinates, whose strain energy changes with
+            # the prescribed root too: the whole blade's balance replaces it (rotor.energy_balance)
+            from ..rotor import energy_balance
+
+            energies = energy_balance(self.t, self.e)
         return {
             "analysis": "transient",
             "case": self.case.name,
@@ -248,6 +267,14 @@ def run_transient(case, *, resume: bool = False, progress: bool = True, model=No
     s = case.solver
     times = output_grid(0.0, s.t_end, s.dt_output)
     integrator = make_integrator(s)  # validates the solver parameters before anything is built
+    if getattr(case, "rotor", None) is not None:
+        from ..rotor import check_rotor_case
+
+        check_rotor_case(case)
+    if getattr(case, "rotor", None) is not None and any(s.rayleigh):
+        raise InputError(f"solver.rayleigh = {list(s.rayleigh)} with a [rotor] transient: Rayleigh damping "
+                         "acts on the absolute velocities and would brake the rotation itself; use "
+                         "rayleigh = [0, 0] (HHT alpha < 0 damps the unresolved modes)")
     data = _read_checkpoint(case) if resume else None  # before any model or folder is made
     if model is None:
         model, timings = build_model(case)

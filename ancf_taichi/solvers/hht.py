@@ -56,7 +56,7 @@ STATE_VERSION = 1
 
 _COUNTERS = (
     "steps", "rejected_error", "rejected_newton", "newton_iterations", "force_evaluations",
-    "tangent_evaluations", "factorisations", "accepted_at_h_min", "outputs",
+    "tangent_evaluations", "factorisations", "accepted_at_h_min", "outputs", "full_newton_steps",
 )
 
 
@@ -462,7 +462,7 @@ class _HHTRun:
         self.last_rejected = bool(st["last_rejected"])
         self.h_smallest, self.h_largest = float(st["h_smallest"]), float(st["h_largest"])
         for k in _COUNTERS:
-            self.count[k] = int(st[f"count_{k}"])
+            self.count[k] = int(st.get(f"count_{k}", 0))
         self.energy = Energy.from_state(st)
         if int(st["n_outputs"]) == self.times.size:
             self.next_out = int(st["next_output"])
@@ -477,10 +477,15 @@ class _HHTRun:
             self.factor_J(self.h_J, count=False)
 
     # --- iteration matrix -------------------------------------------------------------------------
-    def refresh_tangent(self):
+    def refresh_tangent(self, h, q_at=None):
+        """K at the predicted end of the step about to be taken, q_n + h v_n + h^2/2 a_n at t_n + h (the
+        first Newton iterate; or at ``q_at``): nearer the solution than q_n, which matters where a stiff
+        membrane turns during the step (docs/time_integration.md)."""
+        t1 = self.t + h
         if self.set_time is not None:
-            self.set_time(self.t)
-        self.K_J = sp.csr_matrix(self.s.stiffness(self.q), dtype=float)
+            self.set_time(t1)
+        q_pred = self.q + h * self.v + (0.5 * h * h) * self.a if q_at is None else q_at
+        self.K_J = sp.csr_matrix(self.s.stiffness(q_pred), dtype=float)
         self.count["tangent_evaluations"] += 1
         self.K_fresh = True
         self.need_tangent = False
@@ -498,13 +503,14 @@ class _HHTRun:
 
     def prepare_J(self, h):
         if self.need_tangent or self.K_J is None:
-            self.refresh_tangent()
+            self.refresh_tangent(h)
         if self.J is None or self.h_J is None or abs(h / self.h_J - 1.0) > self.m.refactor_ratio:
             self.factor_J(h)
 
     # --- one step attempt -----------------------------------------------------------------------------
-    def newton(self, h, t1):
-        """Modified Newton on a1. Returns (ok, (a1, q1, v1) or None, info)."""
+    def newton(self, h, t1, full=False):
+        """Modified Newton on a1 (``full``: Newton, the tangent re-evaluated at every iterate). Returns
+        (ok, (a1, q1, v1) or None, info)."""
         m = self.m
         al, be, ga = m.alpha, m.beta, m.gamma
         q, v, a = self.q, self.v, self.a
@@ -513,7 +519,7 @@ class _HHTRun:
         w = m.atol + m.rtol * np.abs(q)
         n = q.size
         a1 = a.copy()
-        dnorm_prev = None
+        dnorms = []
         # first-iteration rate: the previous step's, unless J was factorised for another h
         eta = max(self.eta, UROUND) ** 0.8 if h == self.h_J else 1.0
         theta_max = 0.0
@@ -526,26 +532,36 @@ class _HHTRun:
             rn = float(np.linalg.norm(R))
             if not np.isfinite(rn):
                 return False, None, dict(reason="non-finite residual", residual=rn, iterations=k + 1)
+            if full and k > 0:
+                self.refresh_tangent(h, q1)
+                self.factor_J(h)
             da = -self.J.solve(R)
             self.count["newton_iterations"] += 1
             a1 = a1 + da
             dnorm = float(np.sqrt(np.sum(((be * h * h) * da / w) ** 2) / n))
             if not np.isfinite(dnorm):
                 return False, None, dict(reason="non-finite Newton increment", residual=rn, iterations=k + 1)
+            dnorms.append(dnorm)
             if k > 0:
-                theta = dnorm / dnorm_prev if dnorm_prev > 0.0 else 0.0
+                # the contraction rate: over the last two iterations once there are three increments, and
+                # no verdict on the first ratio alone. The iteration error of modified Newton need not
+                # shrink monotonically: where J couples stiff and soft directions that the motion has
+                # turned against each other (a stiff membrane bending and turning: a spinning blade) the
+                # one-step ratios alternate, e.g. 1.2 or 0.66, then 0.01, at a true rate near 0.08
+                # (docs/time_integration.md); the two-step rate sees that.
+                prev = dnorms[-3] if k > 1 else dnorms[-2]
+                theta = (dnorm / prev) ** (0.5 if k > 1 else 1.0) if prev > 0.0 else 0.0
                 theta_max = max(theta_max, theta)
-                if theta >= 0.99:
+                if k > 1 and theta >= 0.99:
                     return False, None, dict(
                         reason=f"Newton diverging (contraction {theta:.3g})", residual=rn, iterations=k + 1
                     )
-                eta = theta / (1.0 - theta)
+                eta = theta / (1.0 - theta) if theta < 1.0 else np.inf
                 left = m.max_newton - 1 - k
-                if left > 0 and theta**left / (1.0 - theta) * dnorm > m.newton_kappa:
+                if k > 1 and left > 0 and theta**left / (1.0 - theta) * dnorm > m.newton_kappa:
                     return False, None, dict(
                         reason=f"Newton too slow (contraction {theta:.3g})", residual=rn, iterations=k + 1
                     )
-            dnorm_prev = dnorm
             if eta * dnorm <= m.newton_kappa or dnorm == 0.0:
                 self.eta = eta
                 q1 = q_base + (be * h * h) * a1
@@ -583,7 +599,14 @@ class _HHTRun:
                     self.need_tangent = True
                     continue
                 if m.fixed_step or h <= hmin_eps:
-                    self.fail(h, info)
+                    # h cannot shrink: Newton proper, the tangent at every iterate, before giving up
+                    log.debug("t = %.6g: modified Newton failed at h = %.3g (%s); full Newton", self.t, h,
+                              info["reason"])
+                    ok, sol, info = self.newton(h, t1, full=True)
+                    if not ok:
+                        self.fail(h, info)
+                    self.count["full_newton_steps"] += 1
+            if not ok:
                 self.h = max(0.25 * h, m.h_min)
                 self.last_rejected = True
                 log.debug("t = %.6g: Newton failed at h = %.3g (%s); h -> %.3g", self.t, h, info["reason"], self.h)
