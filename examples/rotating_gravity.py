@@ -66,23 +66,18 @@ def quasi_static(model, rotor, psi_deg):
     return np.array(out), np.array(states)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--revolutions", type=float, default=2.0)
-    ap.add_argument("--rtol", type=float, default=1e-5)
-    ap.add_argument("--out", default="docs/figures")
-    args = ap.parse_args(argv)
+def simulate(revolutions: float, rtol: float = 1e-5, psi_ref=np.arange(0.0, 360.0, 15.0)):
+    """The transient (tip displacement in the hub's frame at 72 outputs per revolution) and the
+    quasi-static estimate at the azimuths psi_ref (deg). Returns a dict of arrays and the HHT stats."""
     from ancf_taichi.analyses.common import build_model
     from ancf_taichi.rotor import PrescribedRotation, Rotor
-    from ancf_taichi.runtime import init_taichi
     from ancf_taichi.solvers.hht import HHTAlpha, output_grid
 
-    init_taichi("cpu", "f64")
-    case = example1_rotor_case(args.rtol)
+    case = example1_rotor_case(rtol)
     model, _ = build_model(case)
     rotor = Rotor(case.rotor)
     period = 2.0 * math.pi / rotor.omega
-    psi_ref = np.arange(0.0, 360.0, 15.0)
+    psi_ref = np.asarray(psi_ref, dtype=float)
     u_ref, states = quasi_static(model, rotor, psi_ref)
     _, near = quasi_static(model, rotor, [-1.0, 1.0])
 
@@ -94,7 +89,7 @@ def main(argv=None):
     dx_dpsi = model.B @ (near[1] - near[0]) / math.radians(2.0)
     v_full = rotor.omega * (rotor.apply(rotor.A, x0 - system.o_vec) + dx_dpsi)
     v0 = model.constraints.restrict(v_full + model.constraints.q_fixed)
-    t_end = args.revolutions * period
+    t_end = revolutions * period
     times = output_grid(0.0, t_end, period / 72.0)
     rec = []
 
@@ -103,7 +98,22 @@ def main(argv=None):
 
     stats = HHTAlpha.from_config(case.solver).integrate(system, q_start, v0, t_end, times, observe)
     t, ux, uy, uz = (np.array(c) for c in zip(*rec))
-    psi = np.degrees(rotor.omega * t)
+    return dict(t=t, psi=np.degrees(rotor.omega * t), u=np.stack([ux, uy, uz], axis=1), psi_ref=psi_ref,
+                u_ref=u_ref, period=period), stats
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--revolutions", type=float, default=2.0)
+    ap.add_argument("--rtol", type=float, default=1e-5)
+    ap.add_argument("--out", default="docs/figures")
+    args = ap.parse_args(argv)
+    from ancf_taichi.runtime import init_taichi
+
+    init_taichi("cpu", "f64")
+    r, stats = simulate(args.revolutions, args.rtol)
+    t, psi, psi_ref, u_ref, period = r["t"], r["psi"], r["psi_ref"], r["u_ref"], r["period"]
+    ux, uy, uz = r["u"].T
 
     # the quasi-static curve over the revolution: psi_ref wrapped onto the transient's azimuths
     def interp(col):

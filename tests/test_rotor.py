@@ -306,3 +306,28 @@ def test_transient_with_rayleigh_damping_is_refused():
     with pytest.raises(InputError, match="solver.rayleigh") as exc:
         run_transient(case, progress=False)
     assert "\n" not in str(exc.value)
+
+
+@pytestmark_ti
+def test_example1_gravity_cycle_follows_the_quasi_static_state():
+    """examples/rotating_gravity.py for a quarter revolution (7.56 rpm, gravity in the rotor plane):
+    at psi = 90 deg (the blade horizontal, gravity edgewise) the transient's tip against the hub-frame
+    steady state with gravity frozen there, times the 1-DOF amplification 1 / (1 - (1P / f)^2) of each
+    direction's first mode (flap 0.752 Hz, edge 3.84 Hz; docs/rotation.md section 7)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    from rotating_gravity import RPM, simulate
+
+    r, stats = simulate(0.25, psi_ref=[0.0, 90.0])
+    u90 = r["u"][-1]  # the last output: psi = 90 deg
+    assert abs(r["psi"][-1] - 90.0) < 1e-9
+    ref = r["u_ref"][1]
+    assert abs(ref[0]) > 0.02  # m: edgewise gravity bends the tip by centimetres
+    f1p = RPM / 60.0
+    for col, f in ((0, 3.84), (2, 0.752)):
+        amp = 1.0 / (1.0 - (f1p / f) ** 2)
+        # measured 1.4 % (edgewise) and 1.8 % (flapwise) off, the start-up ringing
+        assert abs(u90[col] - amp * ref[col]) < 0.04 * abs(ref[col]), (col, u90[col], amp * ref[col])
+    assert abs(r["u_ref"][0][0] - ref[0]) > 0.02  # the cycle: at psi = 0 gravity runs along the span

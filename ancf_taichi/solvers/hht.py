@@ -547,7 +547,7 @@ class _HHTRun:
                 # no verdict on the first ratio alone. The iteration error of modified Newton need not
                 # shrink monotonically: where J couples stiff and soft directions that the motion has
                 # turned against each other (a stiff membrane bending and turning: a spinning blade) the
-                # one-step ratios alternate, e.g. 1.2 or 0.66, then 0.01, at a true rate near 0.08
+                # one-step ratios alternate, e.g. 1.2 or 0.66, then 0.01, at a true rate near 0.07
                 # (docs/time_integration.md); the two-step rate sees that.
                 prev = dnorms[-3] if k > 1 else dnorms[-2]
                 theta = (dnorm / prev) ** (0.5 if k > 1 else 1.0) if prev > 0.0 else 0.0
