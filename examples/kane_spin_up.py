@@ -38,13 +38,13 @@ STRIP_T, STRIP_W = 0.01, 0.2
 
 
 def kane_case(nx: int, t_end: float, out: str, rtol: float = 1e-5, *, omega_s=OMEGA_S, t_s=T_S,
-              fixed_step: float | None = None):
+              fixed_step: float | None = None, alpha: float = 0.0):
     from ancf_taichi.config import Case
 
     E_p = 12.0 * E * INERTIA / (STRIP_T**3 * STRIP_W)
     rho_p = RHO * AREA / (STRIP_T * STRIP_W)
     solver = {"kind": "transient", "t_end": t_end, "dt_output": 0.1, "rtol": rtol, "atol": rtol,
-              "alpha": 0.0, "h_max": 0.05}
+              "alpha": alpha, "h_max": 0.05}
     if fixed_step:
         solver.update(fixed_step=True, h_initial=fixed_step, dt_output=fixed_step)
     return Case.from_dict({
@@ -107,12 +107,14 @@ def main(argv=None):
     ap.add_argument("--out", default="docs/figures")
     ap.add_argument("--results", default="results/kane_spin_up")
     ap.add_argument("--reuse", action="store_true", help="plot the ANCF run already in --results")
+    ap.add_argument("--alpha", type=float, default=-0.05,
+                    help="HHT alpha (0: no dissipation of the unresolved membrane modes, which then grow)")
     args = ap.parse_args(argv)
     from ancf_taichi.analyses.transient import run_transient
     from ancf_taichi.runtime import init_taichi
 
     init_taichi("cpu", "f64")
-    case = kane_case(args.nx, args.t_end, args.results)
+    case = kane_case(args.nx, args.t_end, args.results, alpha=args.alpha)
     if args.reuse:
         summary = json.loads((Path(args.results) / "summary.json").read_text())
     else:

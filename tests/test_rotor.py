@@ -179,8 +179,9 @@ def test_spin_up_energy_balance_and_floating_frame_reference(tmp_path):
     """A short spin-up (0 to 2 rad/s in 2 s, 4 elements, adaptive HHT alpha = 0, outputs every 10 ms):
     the tip's lag in the hub's frame against the rotating Euler-Bernoulli beam
     (Rayleigh-Ritz with stiffening, examples/kane_spin_up.py) and the work of the prescribed motion
-    (the power q_p' . lambda at the outputs, trapezoidal sum; measured 0.36 %) against the kinetic plus strain energy of the
-    whole blade."""
+    (the power q_p' . lambda at the outputs, trapezoidal sum) against the kinetic plus strain energy of
+    the whole blade: measured 0.10 % in 2065 steps (the first helper's 0.36 % was with the one-step
+    Newton test, which took 3697 steps)."""
     import sys
     from pathlib import Path
 

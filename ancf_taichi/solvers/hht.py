@@ -510,7 +510,11 @@ class _HHTRun:
     # --- one step attempt -----------------------------------------------------------------------------
     def newton(self, h, t1, full=False):
         """Modified Newton on a1 (``full``: Newton, the tangent re-evaluated at every iterate). Returns
-        (ok, (a1, q1, v1) or None, info)."""
+        (ok, (a1, q1, v1) or None, info).
+
+        Where h can shrink the contraction is the one-step ratio and a slow or diverging iteration is
+        given up at once (h / 4 is cheaper); where it cannot (fixed steps, h = h_min) the rate is
+        measured over two iterations and no verdict is taken on the first ratio (see below)."""
         m = self.m
         al, be, ga = m.alpha, m.beta, m.gamma
         q, v, a = self.q, self.v, self.a
@@ -520,6 +524,7 @@ class _HHTRun:
         n = q.size
         a1 = a.copy()
         dnorms = []
+        patient = m.fixed_step or h <= m.h_min * (1.0 + 1e-12)
         # first-iteration rate: the previous step's, unless J was factorised for another h
         eta = max(self.eta, UROUND) ** 0.8 if h == self.h_J else 1.0
         theta_max = 0.0
@@ -543,22 +548,24 @@ class _HHTRun:
                 return False, None, dict(reason="non-finite Newton increment", residual=rn, iterations=k + 1)
             dnorms.append(dnorm)
             if k > 0:
-                # the contraction rate: over the last two iterations once there are three increments, and
-                # no verdict on the first ratio alone. The iteration error of modified Newton need not
+                # patient: the rate over the last two iterations once there are three increments, and no
+                # verdict on the first ratio alone. The iteration error of modified Newton need not
                 # shrink monotonically: where J couples stiff and soft directions that the motion has
                 # turned against each other (a stiff membrane bending and turning: a spinning blade) the
                 # one-step ratios alternate, e.g. 1.2 or 0.66, then 0.01, at a true rate near 0.07
                 # (docs/time_integration.md); the two-step rate sees that.
-                prev = dnorms[-3] if k > 1 else dnorms[-2]
-                theta = (dnorm / prev) ** (0.5 if k > 1 else 1.0) if prev > 0.0 else 0.0
+                two = patient and k > 1
+                verdict = k > 1 or not patient
+                prev = dnorms[-3] if two else dnorms[-2]
+                theta = (dnorm / prev) ** (0.5 if two else 1.0) if prev > 0.0 else 0.0
                 theta_max = max(theta_max, theta)
-                if k > 1 and theta >= 0.99:
+                if verdict and theta >= 0.99:
                     return False, None, dict(
                         reason=f"Newton diverging (contraction {theta:.3g})", residual=rn, iterations=k + 1
                     )
                 eta = theta / (1.0 - theta) if theta < 1.0 else np.inf
                 left = m.max_newton - 1 - k
-                if k > 1 and left > 0 and theta**left / (1.0 - theta) * dnorm > m.newton_kappa:
+                if verdict and left > 0 and theta**left / (1.0 - theta) * dnorm > m.newton_kappa:
                     return False, None, dict(
                         reason=f"Newton too slow (contraction {theta:.3g})", residual=rn, iterations=k + 1
                     )
