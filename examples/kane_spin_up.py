@@ -108,7 +108,8 @@ def main(argv=None):
     ap.add_argument("--results", default="results/kane_spin_up")
     ap.add_argument("--reuse", action="store_true", help="plot the ANCF run already in --results")
     ap.add_argument("--alpha", type=float, default=-0.05,
-                    help="HHT alpha (0: no dissipation of the unresolved membrane modes, which then grow)")
+                    help="HHT alpha (-0.05: 53 493 adaptive steps; 0, no dissipation of the unresolved "
+                         "membrane modes: 99 532)")
     args = ap.parse_args(argv)
     from ancf_taichi.analyses.transient import run_transient
     from ancf_taichi.runtime import init_taichi

@@ -180,8 +180,7 @@ def test_spin_up_energy_balance_and_floating_frame_reference(tmp_path):
     the tip's lag in the hub's frame against the rotating Euler-Bernoulli beam
     (Rayleigh-Ritz with stiffening, examples/kane_spin_up.py) and the work of the prescribed motion
     (the power q_p' . lambda at the outputs, trapezoidal sum) against the kinetic plus strain energy of
-    the whole blade: measured 0.10 % in 2065 steps (the first helper's 0.36 % was with the one-step
-    Newton test, which took 3697 steps)."""
+    the whole blade: measured 0.31 % (3697 steps)."""
     import sys
     from pathlib import Path
 

@@ -101,7 +101,7 @@ def test_interrupted_then_resumed_run_equals_the_uninterrupted_one(tmp_path, mon
     from ancf_taichi.analyses.common import build_model
 
     if which == "hht_strip":
-        make, k_stop, model = strip_case, 15, strip_model
+        make, k_stop, model = strip_case, 17, strip_model
     else:
         make, k_stop = blade_case, 12
         model, _ = build_model(make(tmp_path / "x"))

@@ -17,12 +17,15 @@ solved for a1 by modified Newton with the iteration matrix
 
 * Modified Newton: J is factorised (:class:`SPDFactor`) and kept while the iterations contract fast;
   the tangent K is re-evaluated when a step needed ``refresh_iterations`` or more iterations or
-  contracted slowly (rate > 0.5), or when Newton failed with a stale K; J is re-factorised with the old
+  contracted slowly (rate > 0.5), or when Newton failed with a stale K (at q_n; where h cannot shrink,
+  at the predicted end of the step, q + h v + h^2/2 a at t + h); J is re-factorised with the old
   K when h moved by more than ``refactor_ratio``. A proposed step growth below 20 % is not taken, so
   that J stays valid (Hairer-Wanner's Radau5 policy).
 * Newton convergence (Hairer-Wanner): ``eta |dq| <= kappa`` in the weighted RMS norm below, with
   ``dq = beta h^2 da``, the contraction ``theta = |dq_k| / |dq_{k-1}|``, ``eta = theta / (1 - theta)``
-  and, for the first iteration, ``eta = max(eta_prev, uround)^0.8`` from the previous step.
+  and, for the first iteration, ``eta = max(eta_prev, uround)^0.8`` from the previous step. Where h
+  cannot shrink (fixed steps, h_min) the rate is taken over two iterations, no verdict is taken on the
+  first ratio, and a failed step is retried once with Newton proper (tangent at every iterate).
 * Local error: the Newmark-family estimate of the displacement error
   ``e = (beta - 1/6) h^2 (a1 - a0)`` (the h^3 q''' term of the truncation error), filtered by
   ``J^-1 M`` (which leaves the resolved modes alone and suppresses the unresolved stiff ones), in the
@@ -477,15 +480,26 @@ class _HHTRun:
             self.factor_J(self.h_J, count=False)
 
     # --- iteration matrix -------------------------------------------------------------------------
+    def cannot_shrink(self, h) -> bool:
+        """Fixed steps, or h at h_min: a Newton failure cannot be answered by a shorter step."""
+        return self.m.fixed_step or h <= self.m.h_min * (1.0 + 1e-12)
+
     def refresh_tangent(self, h, q_at=None):
-        """K at the predicted end of the step about to be taken, q_n + h v_n + h^2/2 a_n at t_n + h (the
-        first Newton iterate; or at ``q_at``): nearer the solution than q_n, which matters where a stiff
-        membrane turns during the step (docs/time_integration.md)."""
-        t1 = self.t + h
+        """K at q_n and t_n; where h cannot shrink, at the predicted end of the step about to be taken,
+        q_n + h v_n + h^2/2 a_n at t_n + h (the first Newton iterate), or at ``q_at``: nearer the
+        solution, which matters where a stiff membrane turns during the step (docs/time_integration.md).
+        Adaptive steps keep q_n: with the predicted-state tangent there, Kane's adaptive spin-up
+        (8 elements) took fewer steps but ended 2 cm from the earlier runs and the reference (not pinned
+        down; a suspect is the rate carried into the next steps' first iterations)."""
+        if q_at is None and not self.cannot_shrink(h):
+            t_at, q_at = self.t, self.q
+        else:
+            t_at = self.t + h
+            if q_at is None:
+                q_at = self.q + h * self.v + (0.5 * h * h) * self.a
         if self.set_time is not None:
-            self.set_time(t1)
-        q_pred = self.q + h * self.v + (0.5 * h * h) * self.a if q_at is None else q_at
-        self.K_J = sp.csr_matrix(self.s.stiffness(q_pred), dtype=float)
+            self.set_time(t_at)
+        self.K_J = sp.csr_matrix(self.s.stiffness(q_at), dtype=float)
         self.count["tangent_evaluations"] += 1
         self.K_fresh = True
         self.need_tangent = False
@@ -524,7 +538,7 @@ class _HHTRun:
         n = q.size
         a1 = a.copy()
         dnorms = []
-        patient = m.fixed_step or h <= m.h_min * (1.0 + 1e-12)
+        patient = self.cannot_shrink(h)
         # first-iteration rate: the previous step's, unless J was factorised for another h
         eta = max(self.eta, UROUND) ** 0.8 if h == self.h_J else 1.0
         theta_max = 0.0
