@@ -90,7 +90,9 @@ class GeometryConfig:
     skins: str = "joined"
     trailing_edge: str = "closed"
     reduced_order: bool = False
-    root_clamp: str = "full"  # "full": r, r_x, r_y held (the paper's); "rotation": Kirchhoff clamp
+    # "full": r, r_x, r_y held (the paper's); "rotation": the Kirchhoff clamp (r, the along-edge gradient
+    # and the normal slope held); None: resolved by root_clamp_of (rotation for blades, full otherwise)
+    root_clamp: str | None = None
     # junctions where plates meet at an angle (sharp trailing edge of joined skins): "bonded" (the angle
     # kept, element/junction.py) or "hinged" (the ties alone); None: bonded wherever there are any
     junction: str | None = None
@@ -156,7 +158,8 @@ class GeometryConfig:
             check_choice("geometry.clamp", self.clamp, PLATE_EDGES + ("none", "simply_supported"))
         from .geometry.constraints import ROOT_CLAMPS
 
-        check_choice("geometry.root_clamp", self.root_clamp, ROOT_CLAMPS)
+        if self.root_clamp is not None:
+            check_choice("geometry.root_clamp", self.root_clamp, ROOT_CLAMPS)
         if self.junction is not None:
             check_choice("geometry.junction", self.junction, ("bonded", "hinged"))
             if self.junction == "bonded" and (self.kind != "blade" or self.skins == "open"):
@@ -608,13 +611,35 @@ def read_case_file(path: str | Path) -> dict:
         raise InputError(f"case file {str(path)!r} is not valid TOML: {exc}") from None
 
 
+def root_clamp_of(case) -> str:
+    """The root clamp a case's model gets: ``geometry.root_clamp`` when the case names it, else
+
+    * ``"rotation"`` (the Kirchhoff clamp) for blades: it leaves the root's membrane strains free and
+      takes the first-order span error of the full clamp away (docs/span_convergence.md; Example 1
+      against CalculiX in docs/validation.md: tip deflection -5 % -> -0.6 % at 8 sections, and no early
+      skin bifurcation at 0.23 g);
+    * ``"full"`` for plates (their verification cases are the paper-era cantilevers), for the paper's
+      reduced-order model (Sec. 7, the paper's clamp) and for cases with a ``[rotor]`` table (the
+      prescribed root motion of a rotor transient turns only the full clamp, rotor.py; the hub-frame
+      analyses of the same case use the same clamp).
+    """
+    g = case.geometry
+    if g.root_clamp is not None:
+        return g.root_clamp
+    if g.kind != "blade" or g.reduced_order or getattr(case, "rotor", None) is not None:
+        return "full"
+    return "rotation"
+
+
 def default_case() -> Case:
-    """The built-in default case: the paper's Example 1 blade (Sec. 6) under gravity for 2 s."""
+    """The built-in default case: the paper's Example 1 blade (Sec. 6) under gravity for 2 s, with the
+    paper's full root clamp (named: a blade case that leaves it out gets the Kirchhoff clamp,
+    root_clamp_of)."""
     return Case(
         name="example1",
         geometry=GeometryConfig(
             kind="blade", naca="4412", chord=2.0, span=10.0, taper_deg=0.0, twist_deg=25.0,
-            sections=1, section_model="paper6", skins="joined",
+            sections=1, section_model="paper6", skins="joined", root_clamp="full",
         ),
         material=MaterialConfig(E=1.0e9, nu=0.4, rho=1200.0, thickness=0.015),
         loads=LoadsConfig(gravity=(0.0, 0.0, -9.81)),

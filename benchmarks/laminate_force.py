@@ -34,7 +34,7 @@ def main(argv=None):
     from ancf_taichi.runtime import init_taichi
 
     init_taichi("cpu", "f64")
-    from ancf_taichi.config import Case
+    from ancf_taichi.config import Case, root_clamp_of
     from ancf_taichi.geometry import build_mesh
     from ancf_taichi.materials.skin import LaminatedSkin
     from ancf_taichi.model import Model
@@ -43,8 +43,9 @@ def main(argv=None):
     g = dataclasses.replace(case.geometry, sections=args.sections)
     mesh = build_mesh(g)
     skin = LaminatedSkin(mesh, LaminatedSkin.from_case(case.replace(geometry=g), mesh).laminates)
-    models = {"isotropic [material]": Model(mesh, case.material, root_clamp=g.root_clamp),
-              "laminate (layups)": Model(mesh, case.material, root_clamp=g.root_clamp,
+    clamp = root_clamp_of(case)
+    models = {"isotropic [material]": Model(mesh, case.material, root_clamp=clamp),
+              "laminate (layups)": Model(mesh, case.material, root_clamp=clamp,
                                          section=skin.shell_section())}
     rng = np.random.default_rng(0)
     qs = {name: m.q0 + 1e-4 * rng.standard_normal(m.n) for name, m in models.items()}

@@ -335,10 +335,11 @@ def test_cantilever_strip_in_ccx_matches_beam_theory(tmp_path, element, s):
 @needs_ccx
 def test_example1_blade_ancf_against_calculix(tmp_path, taichi_runtime):
     """Example 1 (NACA 4412, c = 2 m, Ls = 10 m, twist 25 deg, t = 15 mm, E = 1 GPa, nu = 0.4): ANCF fit
-    12 elements per skin, 16 sections, bonded trailing edge (the default) against 768 S8R of the same
-    surface (8 sections, s = 2, trailing-edge nodes merged: the deck's default counterpart). Measured
-    (docs/validation.md): f1 +1.0 %, f2 -1.5 %, tip deflection -1.7 % (TE) to -2.6 % (LE); the margins
-    below are those plus about 0.4 %."""
+    12 elements per skin, 16 sections, bonded trailing edge and rotation clamp (the blade defaults) against
+    768 S8R of the same mid-surface (8 sections, s = 2, trailing-edge nodes merged: the deck's default
+    counterpart; root and collar translations held). Measured (docs/validation.md): f1 -0.1 %, f2 -1.9 %,
+    tip deflection -0.3 % (LE) to +0.5 % (TE); with the full clamp f1 +1.0 %, tips -1.7 to -2.6 %. The
+    margins below are the measured gaps plus about 0.5 %."""
     from ancf_taichi.analyses.crosscheck import CrosscheckOptions, run_crosscheck
 
     case = blade_case(tmp_path, section_model="fit", elements_per_skin=12, sections=16)
@@ -350,10 +351,11 @@ def test_example1_blade_ancf_against_calculix(tmp_path, taichi_runtime):
     f = {r["mode"]: r for r in t["frequencies"]}
     assert f[1]["mac"] > 0.99 and f[2]["mac"] > 0.98
     assert summary["options"]["junction"] == "merge"
-    assert abs(f[1]["diff_pct"]) < 1.5 and abs(f[2]["diff_pct"]) < 2.0
+    assert summary["ancf_model"]["n_free"] > 3504  # the rotation clamp frees the root's r_y (full: 3504)
+    assert abs(f[1]["diff_pct"]) < 0.6 and abs(f[2]["diff_pct"]) < 2.4
     rows = {r["point"]: r for r in t["static_linear"]["rows"]}
     for name in ("tip_le", "tip_mid", "tip_te"):
-        assert abs(rows[name]["diff_uz_pct"]) < 3.0, (name, rows[name])
+        assert abs(rows[name]["diff_uz_pct"]) < 1.0, (name, rows[name])
     assert (tmp_path / "crosscheck.md").read_text().count("|") > 40
 
 

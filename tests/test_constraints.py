@@ -130,7 +130,7 @@ def test_rotation_clamp_holds_position_along_gradient_and_normal_slope(name):
 
 def test_rotation_clamp_removes_the_root_stiffening_against_calculix():
     """Example 1 (fit 12 x 8 sections), linear tip deflection under gravity against CalculiX's converged
-    shell model (C2, 6912 S8R: tip_mid u_z = -1.958 m, docs/validation.md): the paper's full clamp is
+    shell model (C2, 3456 S8R: tip_mid u_z = -1.958 m, docs/validation.md): the paper's full clamp is
     5 % stiff at this mesh (the held r_y forces the span-wise membrane strain to zero at the root);
     the rotation clamp is within 1.5 %. Hinged trailing edge on both sides (that C2 deck's --junction
     hinge); the bonded one against merged decks: tests/test_junction.py."""
@@ -151,6 +151,35 @@ def test_rotation_clamp_removes_the_root_stiffening_against_calculix():
     calculix_c2 = -1.958
     assert tip["full"] / calculix_c2 - 1.0 == pytest.approx(-0.052, abs=0.01)
     assert abs(tip["rotation"] / calculix_c2 - 1.0) < 0.015
+
+
+def test_blade_cases_default_to_the_rotation_clamp():
+    """A blade case that leaves geometry.root_clamp out gets the Kirchhoff clamp (config.root_clamp_of):
+    Example 1, fit 12 x 4 sections, bonded trailing edge (the default), linear tip_mid u_z under gravity
+    against CalculiX C2 with merged trailing-edge nodes (-1.8774 m, docs/validation.md) within 2.5 %
+    (measured -1.7 %; the full clamp is 11.6 % stiff at this mesh). Plates, the paper's reduced-order
+    model and rotor cases keep the full clamp, a named clamp wins, and the default case is the paper's
+    model with the paper's full clamp."""
+    import dataclasses
+
+    from ancf_taichi.analyses.common import build_model
+    from ancf_taichi.config import RotorConfig, default_case, root_clamp_of
+    from ancf_taichi.solvers.linalg import SPDFactor
+
+    paper = default_case()
+    assert paper.geometry.root_clamp == "full" and root_clamp_of(paper) == "full"
+    case = paper.replace(geometry=GeometryConfig(section_model="fit", elements_per_skin=12, sections=4))
+    assert case.geometry.root_clamp is None and root_clamp_of(case) == "rotation"
+    g = case.geometry
+    assert root_clamp_of(case.replace(geometry=dataclasses.replace(g, root_clamp="full"))) == "full"
+    assert root_clamp_of(case.replace(geometry=dataclasses.replace(g, reduced_order=True))) == "full"
+    assert root_clamp_of(case.replace(rotor=RotorConfig(rpm=10.0))) == "full"
+    assert root_clamp_of(case.replace(geometry=GeometryConfig(kind="plate"))) == "full"
+    m, _ = build_model(case)
+    assert m.junction == "bonded"
+    dq = SPDFactor(m.stiffness(m.q0)).solve(m.external_force(m.q0))
+    calculix_c2_merged = -1.8774
+    assert abs(float(m.displacement("tip_mid", m.q0 + dq)[2]) / calculix_c2_merged - 1.0) < 0.025
 
 
 def test_root_clamp_is_checked():

@@ -42,6 +42,7 @@ def build_model(case):
 
     t0 = time.perf_counter()
     init_taichi(case.runtime.arch, case.runtime.precision)
+    from ..config import root_clamp_of
     from ..geometry import build_mesh
     from ..materials.skin import LaminatedSkin
     from ..model import Model
@@ -55,7 +56,7 @@ def build_model(case):
     skin = LaminatedSkin.from_case(case, mesh)  # None: the isotropic [material] shorthand
     warn_thin_plate(mesh, case.material.thickness if skin is None else float(skin.data["thickness"].max()))
     model = Model(mesh, case.material, case.loads, gauss=case.solver.gauss,
-                  reduced_order=case.geometry.reduced_order, root_clamp=case.geometry.root_clamp,
+                  reduced_order=case.geometry.reduced_order, root_clamp=root_clamp_of(case),
                   section=None if skin is None else skin.shell_section(),
                   junction=case.geometry.junction, junction_beta=case.geometry.junction_beta)
     model.skin = skin  # the layups and ply results (analyses/static.py, transient.py)
