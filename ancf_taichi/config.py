@@ -617,7 +617,7 @@ def root_clamp_of(case) -> str:
     * ``"rotation"`` (the Kirchhoff clamp) for blades: it leaves the root's membrane strains free and
       takes the first-order span error of the full clamp away (docs/span_convergence.md; Example 1
       against CalculiX in docs/validation.md: tip deflection -5 % -> -0.6 % at 8 sections, and no early
-      skin bifurcation at 0.23 g);
+      skin bifurcation at 0.23 g at 8 sections);
     * ``"full"`` for plates (their verification cases are the paper-era cantilevers), for the paper's
       reduced-order model (Sec. 7, the paper's clamp) and for cases with a ``[rotor]`` table (the
       prescribed root motion of a rotor transient turns only the full clamp, rotor.py; the hub-frame
