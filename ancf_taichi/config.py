@@ -218,7 +218,8 @@ class GeometryConfig:
                              "come from the file's structure.layers")
         from .geometry.constraints import ROOT_CLAMPS
 
-        check_choice("geometry.root_clamp", self.root_clamp, ROOT_CLAMPS)
+        if self.root_clamp is not None:  # None: config.root_clamp_of decides ("full" for windIO blades)
+            check_choice("geometry.root_clamp", self.root_clamp, ROOT_CLAMPS)
         if self.junction is not None:
             check_choice("geometry.junction", self.junction, ("bonded", "hinged"))
         if self.junction_beta is not None:

@@ -165,9 +165,12 @@ class Rotor:
 def check_rotor_case(case) -> None:
     """InputError, before anything is built, for the constraints a [rotor] transient cannot turn with the
     hub (:func:`check_rotor_constraints`)."""
+    from .config import root_clamp_of
+
     g = case.geometry
-    if g.root_clamp != "full":
-        raise InputError(f"geometry.root_clamp = {g.root_clamp!r} with a [rotor] transient: use 'full' (steady "
+    clamp = root_clamp_of(case)  # a rotor case that leaves the key out gets "full"
+    if clamp != "full":
+        raise InputError(f"geometry.root_clamp = {clamp!r} with a [rotor] transient: use 'full' (steady "
                          "state, modes and campbell take both); the rotation clamp's condition n . r_y = 0 "
                          "would have to turn with the hub, which makes the mass matrix B^T M B "
                          "time-dependent")
