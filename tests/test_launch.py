@@ -86,3 +86,26 @@ def test_compact_and_unrolled_kernels_agree(model):
     for scheme in ("forward", "central"):
         K_c, K_u = compact.element_tangents(q, scheme), unrolled.element_tangents(q, scheme)
         np.testing.assert_allclose(K_c, K_u, rtol=0, atol=1e-9 * np.abs(K_u).max())
+
+
+def test_junction_kernels_one_thread_and_parallel_agree(model):
+    """The bonded-junction kernels give the same element forces and tangents on one thread (few
+    junction elements) and in parallel (many)."""
+    from ancf_taichi.element.junction import BondedJunctions
+
+    q = _perturbed(model, 8)
+    term = model.junction_term
+    parallel = BondedJunctions(model.mesh, stiffness=term.k)
+    parallel.serial = False  # rebind the launches as a large model would make them
+    from ancf_taichi.element.junction import junction_force_kernel
+    from ancf_taichi.launch import BoundLaunch
+
+    p = parallel
+    p._force_launch = BoundLaunch(junction_force_kernel, p._q, p.dofs, p.tab, p.tsel, p.ref, p.k, p._fe,
+                                  p._We, False)
+    assert term.serial
+    np.testing.assert_array_equal(parallel.gradient(q), term.gradient(q))
+    p._tangent_launch = None
+    Ks = term.element_tangents(q)
+    p.element_tangents(q)  # makes its tangent launch with serial = False
+    np.testing.assert_array_equal(p.element_tangents(q), Ks)

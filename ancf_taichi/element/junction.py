@@ -42,6 +42,7 @@ from .quadrature import SIDES, gauss_1d
 from .shape import shape_functions
 
 log = logging.getLogger(__name__)
+SERIAL_BELOW = 32  # junction elements: fewer run their kernels on one thread (like thin_plate's compact variant)
 
 N_VEC = 24  # nodal vectors per junction element (12 of each plate)
 N_COORD = 72
@@ -211,8 +212,9 @@ def _point(ax, ay, bx, by, t0, t1, c0, s0, wk):
 @ti.kernel
 def junction_force_kernel(q: ti.types.ndarray(), dofs: ti.types.ndarray(), tab: ti.types.ndarray(),
                           tsel: ti.types.ndarray(), ref: ti.types.ndarray(), kj: ti.types.ndarray(),
-                          fe: ti.types.ndarray(), We: ti.types.ndarray()):
-    """Element gradients fe (n_j, 72) = dU_j/dq_j and energies We (n_j,)."""
+                          fe: ti.types.ndarray(), We: ti.types.ndarray(), serial: ti.template()):
+    """Element gradients fe (n_j, 72) = dU_j/dq_j and energies We (n_j,); ``serial``: on one thread."""
+    ti.loop_config(serialize=serial)
     for j in range(dofs.shape[0]):
         for i in range(N_COORD):
             fe[j, i] = 0.0
@@ -234,13 +236,14 @@ def junction_force_kernel(q: ti.types.ndarray(), dofs: ti.types.ndarray(), tab: 
 @ti.kernel
 def junction_tangent_kernel(q: ti.types.ndarray(), dofs: ti.types.ndarray(), tab: ti.types.ndarray(),
                             tsel: ti.types.ndarray(), ref: ti.types.ndarray(), kj: ti.types.ndarray(),
-                            hpos: ti.types.ndarray(), rel: float, Ke: ti.types.ndarray()):
+                            hpos: ti.types.ndarray(), rel: float, Ke: ti.types.ndarray(), serial: ti.template()):
     """Element tangents Ke (n_j, 72, 72) by central differences of the element gradient.
 
     One thread per (junction, column jc = 3 k + c): the perturbation of coordinate c of nodal vector k by
     +-h moves rA_x, rA_y (k < 12) or rB_x, rB_y (k >= 12) by h dN_k/dx e_c, h dN_k/dy e_c. Step
     h = rel hpos[j] for a position coordinate, rel for a gradient one. Each thread owns its column.
     """
+    ti.loop_config(serialize=serial)
     for j, jc in ti.ndrange(dofs.shape[0], N_COORD):
         k = jc // 3
         cc = jc % 3
@@ -320,8 +323,10 @@ class BondedJunctions:
         self._fe = np.zeros((self.n_elem, N_COORD))
         self._We = np.zeros(self.n_elem)
         self._Ke = None
+        # a few junction elements (small models) run on one thread: no worker thread to wake per launch
+        self.serial = self.n_elem < SERIAL_BELOW
         self._force_launch = BoundLaunch(junction_force_kernel, self._q, self.dofs, self.tab, self.tsel,
-                                         self.ref, self.k, self._fe, self._We)
+                                         self.ref, self.k, self._fe, self._We, self.serial)
         self._tangent_launch = None
 
     def set_stiffness(self, stiffness) -> None:
@@ -366,7 +371,8 @@ class BondedJunctions:
         if self._tangent_launch is None:
             self._Ke = np.zeros((self.n_elem, N_COORD, N_COORD))
             self._tangent_launch = BoundLaunch(junction_tangent_kernel, self._q, self.dofs, self.tab,
-                                               self.tsel, self.ref, self.k, self.hpos, rel, self._Ke)
+                                               self.tsel, self.ref, self.k, self.hpos, rel, self._Ke,
+                                               self.serial)
         self._tangent_launch.set_scalar(7, rel)
         self._tangent_launch()
         return self._Ke.copy()
