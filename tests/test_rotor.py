@@ -227,3 +227,22 @@ def test_transient_with_rotation_clamp_is_refused():
     init_taichi("cpu", "f64", cpu_max_num_threads=2)
     with pytest.raises(InputError, match="root_clamp"):
         run_transient(case, progress=False)
+
+
+def test_divergence_of_a_strip_parallel_to_the_axis_is_its_flap_frequency():
+    """A cantilever strip parallel to the rotation axis at 0.5 m from it: the centrifugal load bends it
+    flapwise (towards +z, away from the axis) and puts no tension in it to first order, and every
+    transverse motion is spin-softened by the full Omega^2, so the linearised steady state turns singular
+    at the first flap frequency, Omega_div = 1.8751^2 sqrt(E I / (rho A L^4)) (Euler-Bernoulli; the
+    bending moment's own geometric stiffness lowers it by 0.1 % here, 0.9 % at 5 m, where the
+    linear surface strain at Omega_div is already 8 %). The plain derivative of the tangent along the
+    bent shape (the initial-displacement matrix included) gave 1.24 rad/s at 0.5 m, 5 % of it."""
+    from ancf_taichi.analyses.common import build_model
+    from ancf_taichi.analyses.rotating import CorotatingSystem, divergence_speed
+    from ancf_taichi.rotor import Rotor
+
+    model, _ = build_model(strip_case(nx=6, clamp="full").replace(rotor=None))
+    w1 = 1.875104 ** 2 * math.sqrt(E * T ** 2 / (12.0 * RHO)) / L ** 2
+    for R, tol in ((0.0, 5e-4), (0.5, 2e-3)):
+        rotor = Rotor(RotorConfig(axis=(1.0, 0.0, 0.0), origin=(0.0, 0.0, -R), omega=1.0))
+        assert divergence_speed(CorotatingSystem(model, rotor, 1.0)) == pytest.approx(w1, rel=tol)

@@ -97,14 +97,50 @@ def _factor(K):
     return SPDFactor(sp.csr_matrix(K))
 
 
+def stress_stiffening(model, u_full: np.ndarray, size: float = 1e-3) -> sp.csr_matrix:
+    """K_sigma[u] (n, n): the stress (geometric) stiffness of the stresses of the linear displacement
+    u_full at the reference (docs/rotation.md, "No steady state").
+
+    The tangent is K(q) = K_mat(q) + K_sigma(stress(q)); its plain directional derivative along u also
+    holds dK_mat[u], the initial-displacement matrix (membrane-bending coupling proportional to the
+    slopes of u, and each element's stiffness turned with it), indefinite and not small once the slopes
+    exceed the thickness-to-length ratio: for a prebent blade, which the centrifugal load bends flapwise,
+    it alone made K0 + Omega^2 (dK - M_P) singular at a fraction of the first natural frequency. Here
+    the current coordinates stay at q0 and the *reference* moves to q0 -/+ e u: the strains at q0 are
+    then +/- e eps[u] + O(e^2) while the strain gradients (current coordinates only) stay those of q0,
+    so the central difference (K(ref q0 - e u) - K(ref q0 + e u)) / 2e is K_sigma[u], up to the O(strain)
+    change of the reference metric and area. Plates and bonded junctions alike; e makes the largest
+    moved coordinate ``size`` (m).
+    """
+    import dataclasses
+
+    from ..element.junction import bonded_junction_term
+    from ..element.thin_plate import ThinPlateKernels
+
+    q0 = model.q0_full
+    u_full = np.asarray(u_full, dtype=float)
+    eps = size / max(float(np.max(np.abs(u_full))), 1e-300)
+    K = []
+    for sign in (1.0, -1.0):
+        mesh = dataclasses.replace(model.mesh, nodes=(q0 - sign * eps * u_full).reshape(model.mesh.nodes.shape))
+        kern = ThinPlateKernels(mesh, model.section, model.gauss)
+        Ks = model._assembler.assemble(kern.element_tangents(q0, model.tangent_scheme))
+        jt = getattr(model, "junction_term", None)
+        if jt is not None:
+            term = bonded_junction_term(mesh, model.section, jt.beta)
+            term.set_stiffness(np.asarray(jt.k))
+            Ks = Ks + model._term_assemblers[model.energy_terms.index(jt)].assemble(term.element_tangents(q0))
+        K.append(Ks)
+    return sp.csr_matrix((K[0] - K[1]) / (2.0 * eps))
+
+
 def divergence_speed(system: CorotatingSystem) -> float:
     """Omega_div (rad/s): K0 + Omega^2 (dK[u1] - M_P) singular (module docstring); inf if none."""
     m = system.model
     K0 = m.stiffness(m.q0)
     F0 = _factor(K0)
     u1 = F0.solve(m.BT @ (system.MP @ (m.q0_full - system.o_vec)))  # linear centrifugal, Omega = 1
-    eps = 1e-3 / max(float(np.max(np.abs(u1))), 1e-300)  # a displacement of 1 mm at most
-    dK = (m.stiffness(m.q0 + eps * u1) - m.stiffness(m.q0 - eps * u1)) / (2.0 * eps)
+    dK = stress_stiffening(m, m.B @ u1)
     S = (system.Ks - dK).toarray()
     S = 0.5 * (S + S.T)
     # largest nu of S phi = nu K0 phi; Omega_div^2 = 1 / nu
@@ -138,6 +174,10 @@ def steady_state(system: CorotatingSystem, *, steps: int = 5, max_iterations: in
     x0 = system.model.expand(q)
     scale = np.linalg.norm(system.model.BT @ system.centrifugal_full(x0)) + np.linalg.norm(
         system.external_force(q)) + 1e-300
+    # a Newton step below 1e-12 of the blade's size is round-off (the relative residual of a slow speed
+    # stalls there, its centrifugal load being small against the elastic forces' rounding error)
+    X = system.model.mesh.nodes[:, 0:3]
+    step_floor = 1e-12 * float(np.max(X.max(axis=0) - X.min(axis=0)))
     for k in range(1, steps + 1):
         lam = k / steps
         system.omega = omega * math.sqrt(lam)
@@ -150,8 +190,13 @@ def steady_state(system: CorotatingSystem, *, steps: int = 5, max_iterations: in
             F = _factor(Kt)
             if not F.positive_definite:  # early iterations from q0: no prestress yet (lag modes)
                 F = spla.splu(sp.csc_matrix(Kt))
-            q = q + F.solve(R)
+            dq = F.solve(R)
+            q = q + dq
             info["iterations"] += 1
+            if float(np.max(np.abs(dq))) <= step_floor:  # at the round-off floor of the elastic force
+                rn = float(np.linalg.norm(system.elastic_force(q) + lam * system.external_force(q))) / scale
+                if rn <= 1e3 * tolerance:
+                    break
         else:
             system.omega = omega
             raise SolverError(f"steady rotating state: Newton did not converge at "
