@@ -143,20 +143,46 @@ def test_lag_frequencies_have_spin_softening():
 
 
 @pytestmark_ti
+def _inward_strip_buckling(R0):
+    """Omega^2 at which a cantilever (EI, rho A, length L, root at x = 0 clamped) buckles flapwise (along
+    the rotor axis, no spin softening) under the centrifugal compression of a rotor whose axis is at
+    x = R0 > L: N(x) = -rho A Omega^2 int_x^L (R0 - s) ds. Rayleigh-Ritz, w = sum c_k x^k, k = 2..9."""
+    import scipy.linalg as sla
+
+    x, w = np.polynomial.legendre.leggauss(40)
+    x, w = 0.5 * L * (x + 1.0), 0.5 * L * w
+    ks = np.arange(2, 10)
+    d1 = ks[:, None] * x[None, :] ** (ks[:, None] - 1)
+    d2 = (ks * (ks - 1))[:, None] * x[None, :] ** (ks[:, None] - 2)
+    n = R0 * (L - x) - 0.5 * (L ** 2 - x ** 2)
+    EI, rhoA = E * B * T ** 3 / 12.0, RHO * B * T
+    Kb = EI * (d2 * w) @ d2.T
+    Kg = rhoA * (d1 * (w * n)) @ d1.T
+    return float(sla.eigh(Kb, Kg, eigvals_only=True)[0])
+
+
 def test_speed_above_divergence_is_a_one_line_error():
-    from ancf_taichi.analyses.rotating import divergence_speed, steady_state
+    """A strip pointing at the axis (root at 1.5 m from it, tip at 0.5 m) is compressed by its
+    centrifugal load and buckles flapwise: the linearised divergence speed against a Rayleigh-Ritz
+    buckling speed, and above it the steady state's tangent turns indefinite: a one-line error."""
+    from ancf_taichi.analyses.common import build_model
+    from ancf_taichi.analyses.rotating import CorotatingSystem, divergence_speed, steady_state
+    from ancf_taichi.rotor import Rotor
 
-    model, system = strip_system(nx=3, omega=0.0)
-    system.omega = 100.0
+    model, _ = build_model(strip_case(nx=4, clamp="full").replace(rotor=None))
+    rotor = Rotor(RotorConfig(axis=(0.0, 0.0, 1.0), origin=(1.5, 0.0, 0.0), omega=1.0))
+    system = CorotatingSystem(model, rotor, 1.0)
     w_div = divergence_speed(system)
-    assert 1000.0 < w_div < 1e4  # where the centrifugal strain is already O(10 %)
-    system.omega = 1.05 * w_div
+    assert w_div == pytest.approx(math.sqrt(_inward_strip_buckling(1.5)), rel=5e-3)
+    system.omega = 0.8 * w_div
+    q, info = steady_state(system, steps=4)
+    assert info["positive_definite"]
+    system.omega = 1.2 * w_div
     with pytest.raises(InputError) as exc:
-        steady_state(system)
-    assert "divergence speed" in str(exc.value) and "\n" not in str(exc.value)
+        steady_state(system, steps=4)
+    assert "no stable steady state" in str(exc.value) and "\n" not in str(exc.value)
 
 
-# -- transient: the root follows the hub -----------------------------------------------------------------------
 def _kane_strip(nx, t_end, omega_s, t_s, out, h=0.005):
     """Kane's beam as the equivalent plate strip of examples/kane_spin_up.py, fixed steps h."""
     import sys

@@ -150,26 +150,30 @@ def divergence_speed(system: CorotatingSystem) -> float:
     return math.inf if nu <= 0.0 else 1.0 / math.sqrt(nu)
 
 
+def _unstable(system, omega, w_lo, w_hi, why):
+    w_div = divergence_speed(system)
+    system.omega = omega
+    return InputError(
+        f"rotor speed = {omega:.6g} rad/s ({omega * 30 / math.pi:.6g} rpm) has no stable steady state: "
+        f"{why} between {w_lo:.6g} and {w_hi:.6g} rad/s (spin softening or centrifugal compression beats "
+        f"the stiffness and stress stiffening; the linearised estimate of the divergence speed, K0 + Omega^2 (K_sigma - M_P) "
+        f"singular, is {w_div:.6g} rad/s); allowed range [0, {w_lo:.6g}] rad/s")
+
+
 def steady_state(system: CorotatingSystem, *, steps: int = 5, max_iterations: int = 30,
                  tolerance: float = 1e-6, check_divergence: bool = True):
     """Equilibrium in the hub's frame at ``system.omega``. Returns (q (n,), info dict).
 
     The speed squared and the co-rotating loads are stepped together in ``steps`` equal increments;
-    full Newton at each, convergence at |R| <= tolerance (|F_c| + |Q_e|). Raises InputError when the speed
-    is at or above :func:`divergence_speed`, SolverError when Newton fails.
+    full Newton at each, convergence at |R| <= tolerance (|F_c| + |Q_e|). With ``check_divergence`` the
+    tangent K(x_s) - Omega^2 M_P of each step's equilibrium must be positive definite (a stable state):
+    otherwise an InputError names the speeds between which it was lost and :func:`divergence_speed`, the
+    linearised estimate (which, from the reference alone, can fall below the speed at which the
+    nonlinear path loses stability: docs/rotation.md). SolverError when Newton fails.
     """
     omega = system.omega
     info = {"omega_rad_s": omega, "steps": steps, "iterations": 0}
-    if check_divergence and omega > 0.0:
-        w_div = divergence_speed(system)
-        info["divergence_speed_rad_s"] = w_div
-        if omega >= w_div:
-            raise InputError(
-                f"rotor speed = {omega:.6g} rad/s ({omega * 30 / math.pi:.6g} rpm) is at or above the "
-                f"blade's divergence speed {w_div:.6g} rad/s, where the linearised steady state "
-                f"K0 + Omega^2 (K_sigma - M_P) turns singular (spin softening beats stiffness and "
-                f"stress stiffening) and the small-strain steady state has no solution; allowed range "
-                f"[0, {w_div:.6g}) rad/s")
+    w_stable = 0.0
     q = np.array(system.q0, dtype=float)
     x0 = system.model.expand(q)
     scale = np.linalg.norm(system.model.BT @ system.centrifugal_full(x0)) + np.linalg.norm(
@@ -201,6 +205,11 @@ def steady_state(system: CorotatingSystem, *, steps: int = 5, max_iterations: in
             system.omega = omega
             raise SolverError(f"steady rotating state: Newton did not converge at "
                               f"{omega * math.sqrt(lam):.6g} rad/s (relative residual {rn:.3g})")
+        if check_divergence:
+            if not _factor(system.stiffness(q)).positive_definite:
+                raise _unstable(system, omega, w_stable, system.omega,
+                                "the tangent K(x_s) - Omega^2 M_P of the equilibrium turns indefinite")
+            w_stable = system.omega
     system.omega = omega
     info["residual"] = rn
     info["positive_definite"] = bool(_factor(system.stiffness(q)).positive_definite)
@@ -265,15 +274,10 @@ def campbell(model, rotor: Rotor, speeds_rad_s, n_modes: int, *, steps: int = 3,
     F, Z, Mac, Sh = [], [], [], None
     q = np.array(model.q0, dtype=float)
     nt = min(n_modes + extra, model.n)
-    if speeds.size and speeds.max() > 0.0:
-        sysr.omega = float(speeds.max())
-        w_div = divergence_speed(sysr)
-        if speeds.max() >= w_div:
-            steady_state(sysr)  # raises the one-line InputError naming the divergence speed
     for w in speeds:
         sysr.omega = float(w)
         if w > 0:
-            q, _ = steady_state(sysr, steps=steps, check_divergence=False)
+            q, _ = steady_state(sysr, steps=steps)  # InputError where the state is unstable
         f, z, sh = rotating_modes(sysr, q, nt)
         if Sh is None:
             idx = np.arange(n_modes)
