@@ -13,13 +13,11 @@ in x; its tangent -dQ_c/dx = -Omega^2 M P is the spin softening.
   stepped from zero, tangent K(x) - Omega^2 B^T M P B. Gravity acts in the inertial frame: in the
   co-rotating one it turns once per revolution, so it is left out of the steady state (a transient run
   has it).
-* :func:`divergence_speed`: the speed at which the linearised steady state stops existing,
-  det(K0 + Omega^2 (dK[u1] - M_P)) = 0 (u1 the linear centrifugal displacement at unit Omega^2, dK[u1]
-  its stress stiffening): above it the spin softening of a mode beats its stiffness and stress
-  stiffening, and the small-strain steady state has no solution. For a steel strip of L = 1 m with zero
-  hub radius it is near 3000 rad/s (the strip turning in its plane about the root, restrained by the
-  root's membrane shear), where the centrifugal strain rho Omega^2 L^2 / 2E is already 17 %: far above
-  any rotor's speed, but the check keeps a case from asking the model outside its range.
+* :func:`divergence_speed`: the linearised estimate of the speed at which the steady state stops
+  existing, det(K0 + Omega^2 (K_sigma[u1] - M_P)) = 0 (u1 the linear centrifugal displacement at unit
+  Omega^2, K_sigma[u1] the stress stiffness of its stresses, :func:`stress_stiffening`). The gate is the
+  nonlinear path itself: :func:`steady_state` requires each step's equilibrium to have a positive
+  definite tangent (docs/rotation.md, section 8).
 * :func:`rotating_modes`: the quadratic eigenproblem (lam^2 M + lam (G + C) + K_eff) phi = 0 about the
   steady state, in state space; frequencies Im(lam) / 2 pi and damping ratios -Re(lam) / |lam|.
 * :func:`campbell`: modes over a list of speeds, tracked from speed to speed by the MAC.
