@@ -3,7 +3,8 @@
 radius 3.97 m) turning about x (the windIO blade's flapwise direction) from 0 to 8 rpm (rated 7.56 rpm):
 the steady rotating state and the modes with the Coriolis matrix at each speed, tracked by MAC, against
 the 1P, 3P and 6P lines and the beam estimate f^2 = f0^2 + k (Omega / 2 pi)^2 of the file's beam
-(analyses/beam_reference.py), k the Rayleigh (Southwell) coefficient of its non-rotating mode:
+(analyses/beam_reference.py), k the Rayleigh (Southwell) coefficient of its non-rotating mode
+(beam_reference.southwell_coefficient):
 
     k = int T(s) |phi'|^2 ds / int m |phi|^2 ds  -  int m phi_v^2 ds / int m |phi|^2 ds,
     T(s) = int_s^L m(r) (r0 + r) dr     (centrifugal tension per unit Omega^2; phi_v: in the rotor plane)
@@ -17,7 +18,6 @@ Writes OUT/campbell_iea15.png, RESULTS/campbell.csv and prints the table (Hz) wi
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
@@ -25,20 +25,6 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-
-
-def southwell(beam, mode: int, hub_radius: float) -> float:
-    """Rayleigh estimate of the Southwell coefficient k of a beam mode (omega^2 = omega0^2 + k Omega^2):
-    stress stiffening of the centrifugal tension less the spin softening of the in-plane (edge, v)
-    component, the rotor axis along the root's u (flapwise)."""
-    s = beam.s_nodes
-    phi = beam.shapes[:, :, mode]  # (n, 2): u (flap, along the axis), v (in the rotor plane)
-    m = np.interp(s, beam.mass_grid, beam.mass_per_length)
-    seg = 0.5 * (m[1:] * (hub_radius + s[1:]) + m[:-1] * (hub_radius + s[:-1])) * np.diff(s)
-    T = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])
-    d = np.gradient(phi, s, axis=0)
-    mass = np.trapezoid(m * np.sum(phi ** 2, axis=1), s)
-    return float((np.trapezoid(T * np.sum(d ** 2, axis=1), s) - np.trapezoid(m * phi[:, 1] ** 2, s)) / mass)
 
 
 def main(argv=None):
@@ -58,7 +44,7 @@ def main(argv=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ancf_taichi.analyses.beam_reference import blade_beam
+    from ancf_taichi.analyses.beam_reference import blade_beam, southwell_coefficient
     from ancf_taichi.analyses.rotating import parse_speeds, run_campbell
     from ancf_taichi.config import Case, OutputConfig, SolverConfig
     from ancf_taichi.geometry.windio_blade import load_blade
@@ -76,7 +62,7 @@ def main(argv=None):
     r0 = case.rotor.hub_radius
     rows = []
     for j, (f0, lab) in enumerate(zip(beam.frequencies, beam.labels)):
-        k = southwell(beam, j, r0)
+        k = southwell_coefficient(beam, j, r0)
         i = int(np.argmin(np.abs(F[0] - f0)))  # the shell mode nearest at rest
         est = np.sqrt(f0 ** 2 + k * (rpm / 60.0) ** 2) * F[0, i] / f0  # the beam's trend from the shell's f0
         rows.append((lab, j, k, f0, i, est))

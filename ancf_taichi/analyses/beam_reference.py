@@ -242,6 +242,27 @@ def blade_beam(blade, n_elements: int = 60, n_modes: int = 6, stiffness: str = "
                       ep.inertia_grid * L, ep.mass)
 
 
+def southwell_coefficient(beam: BeamResult, mode: int, hub_radius: float = 0.0) -> float:
+    """Rayleigh estimate of the Southwell coefficient k of a beam mode, omega^2 = omega0^2 + k Omega^2,
+    the rotor axis along the root's u (flapwise; v in the rotor plane)::
+
+        k = int T |phi'|^2 ds / int m |phi|^2 ds - int m phi_v^2 ds / int m |phi|^2 ds,
+        T(s) = int_s^L m(r) (r0 + r) dr        (centrifugal tension per unit Omega^2, N / (rad/s)^2)
+
+    the stress stiffening of the centrifugal tension less the spin softening of the in-plane component
+    (first order in Omega^2, exact as Omega -> 0). Uniform cantilever, first mode: 1.1925 at r0 = 0
+    (published 1.193), slope 1.57 per r0 / L.
+    """
+    s = beam.s_nodes
+    phi = beam.shapes[:, :, mode]
+    m = np.interp(s, beam.mass_grid, beam.mass_per_length)
+    seg = 0.5 * (m[1:] * (hub_radius + s[1:]) + m[:-1] * (hub_radius + s[:-1])) * np.diff(s)
+    T = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])
+    d = np.gradient(phi, s, axis=0)
+    mass = np.trapezoid(m * np.sum(phi ** 2, axis=1), s)
+    return float((np.trapezoid(T * np.sum(d ** 2, axis=1), s) - np.trapezoid(m * phi[:, 1] ** 2, s)) / mass)
+
+
 def flapwise_weight_deflection(blade, g: float = 9.81, n: int = 4001, twist_sign: float = 1.0) -> np.ndarray:
     """Tip deflection (u, v) of the clamped beam under its own weight acting flapwise (along the root
     frame's -x, towards the pressure side), m: u along -x (positive in the load's direction), v along y.
