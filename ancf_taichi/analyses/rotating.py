@@ -13,13 +13,11 @@ in x; its tangent -dQ_c/dx = -Omega^2 M P is the spin softening.
   stepped from zero, tangent K(x) - Omega^2 B^T M P B. Gravity acts in the inertial frame: in the
   co-rotating one it turns once per revolution, so it is left out of the steady state (a transient run
   has it).
-* :func:`divergence_speed`: the speed at which the linearised steady state stops existing,
-  det(K0 + Omega^2 (dK[u1] - M_P)) = 0 (u1 the linear centrifugal displacement at unit Omega^2, dK[u1]
-  its stress stiffening): above it the spin softening of a mode beats its stiffness and stress
-  stiffening, and the small-strain steady state has no solution. For a steel strip of L = 1 m with zero
-  hub radius it is near 3000 rad/s (the strip turning in its plane about the root, restrained by the
-  root's membrane shear), where the centrifugal strain rho Omega^2 L^2 / 2E is already 17 %: far above
-  any rotor's speed, but the check keeps a case from asking the model outside its range.
+* :func:`divergence_speed`: the linearised estimate of the speed at which the steady state stops
+  existing, det(K0 + Omega^2 (K_sigma[u1] - M_P)) = 0 (u1 the linear centrifugal displacement at unit
+  Omega^2, K_sigma[u1] the stress stiffness of its stresses, :func:`stress_stiffening`). The gate is the
+  nonlinear path itself: :func:`steady_state` requires each step's equilibrium to have a positive
+  definite tangent (docs/rotation.md, section 8).
 * :func:`rotating_modes`: the quadratic eigenproblem (lam^2 M + lam (G + C) + K_eff) phi = 0 about the
   steady state, in state space; frequencies Im(lam) / 2 pi and damping ratios -Re(lam) / |lam|.
 * :func:`campbell`: modes over a list of speeds, tracked from speed to speed by the MAC.
@@ -97,14 +95,50 @@ def _factor(K):
     return SPDFactor(sp.csr_matrix(K))
 
 
+def stress_stiffening(model, u_full: np.ndarray, size: float = 1e-3) -> sp.csr_matrix:
+    """K_sigma[u] (n, n): the stress (geometric) stiffness of the stresses of the linear displacement
+    u_full at the reference (docs/rotation.md, "No steady state").
+
+    The tangent is K(q) = K_mat(q) + K_sigma(stress(q)); its plain directional derivative along u also
+    holds dK_mat[u], the initial-displacement matrix (membrane-bending coupling proportional to the
+    slopes of u, and each element's stiffness turned with it), indefinite and not small once the slopes
+    exceed the thickness-to-length ratio: for a prebent blade, which the centrifugal load bends flapwise,
+    it alone made K0 + Omega^2 (dK - M_P) singular at a fraction of the first natural frequency. Here
+    the current coordinates stay at q0 and the *reference* moves to q0 -/+ e u: the strains at q0 are
+    then +/- e eps[u] + O(e^2) while the strain gradients (current coordinates only) stay those of q0,
+    so the central difference (K(ref q0 - e u) - K(ref q0 + e u)) / 2e is K_sigma[u], up to the O(strain)
+    change of the reference metric and area. Plates and bonded junctions alike; e makes the largest
+    moved coordinate ``size`` (m).
+    """
+    import dataclasses
+
+    from ..element.junction import bonded_junction_term
+    from ..element.thin_plate import ThinPlateKernels
+
+    q0 = model.q0_full
+    u_full = np.asarray(u_full, dtype=float)
+    eps = size / max(float(np.max(np.abs(u_full))), 1e-300)
+    K = []
+    for sign in (1.0, -1.0):
+        mesh = dataclasses.replace(model.mesh, nodes=(q0 - sign * eps * u_full).reshape(model.mesh.nodes.shape))
+        kern = ThinPlateKernels(mesh, model.section, model.gauss)
+        Ks = model._assembler.assemble(kern.element_tangents(q0, model.tangent_scheme))
+        jt = getattr(model, "junction_term", None)
+        if jt is not None:
+            term = bonded_junction_term(mesh, model.section, jt.beta)
+            term.set_stiffness(np.asarray(jt.k))
+            Ks = Ks + model._term_assemblers[model.energy_terms.index(jt)].assemble(term.element_tangents(q0))
+        K.append(Ks)
+    return sp.csr_matrix((K[0] - K[1]) / (2.0 * eps))
+
+
 def divergence_speed(system: CorotatingSystem) -> float:
     """Omega_div (rad/s): K0 + Omega^2 (dK[u1] - M_P) singular (module docstring); inf if none."""
     m = system.model
     K0 = m.stiffness(m.q0)
     F0 = _factor(K0)
     u1 = F0.solve(m.BT @ (system.MP @ (m.q0_full - system.o_vec)))  # linear centrifugal, Omega = 1
-    eps = 1e-3 / max(float(np.max(np.abs(u1))), 1e-300)  # a displacement of 1 mm at most
-    dK = (m.stiffness(m.q0 + eps * u1) - m.stiffness(m.q0 - eps * u1)) / (2.0 * eps)
+    dK = stress_stiffening(m, m.B @ u1)
     S = (system.Ks - dK).toarray()
     S = 0.5 * (S + S.T)
     # largest nu of S phi = nu K0 phi; Omega_div^2 = 1 / nu
@@ -114,30 +148,38 @@ def divergence_speed(system: CorotatingSystem) -> float:
     return math.inf if nu <= 0.0 else 1.0 / math.sqrt(nu)
 
 
+def _unstable(system, omega, w_lo, w_hi, why):
+    w_div = divergence_speed(system)
+    system.omega = omega
+    return InputError(
+        f"rotor speed = {omega:.6g} rad/s ({omega * 30 / math.pi:.6g} rpm) has no stable steady state: "
+        f"{why} between {w_lo:.6g} and {w_hi:.6g} rad/s (spin softening or centrifugal compression beats "
+        f"the stiffness and stress stiffening; the linearised estimate of the divergence speed, K0 + Omega^2 (K_sigma - M_P) "
+        f"singular, is {w_div:.6g} rad/s); allowed range [0, {w_lo:.6g}] rad/s")
+
+
 def steady_state(system: CorotatingSystem, *, steps: int = 5, max_iterations: int = 30,
                  tolerance: float = 1e-6, check_divergence: bool = True):
     """Equilibrium in the hub's frame at ``system.omega``. Returns (q (n,), info dict).
 
     The speed squared and the co-rotating loads are stepped together in ``steps`` equal increments;
-    full Newton at each, convergence at |R| <= tolerance (|F_c| + |Q_e|). Raises InputError when the speed
-    is at or above :func:`divergence_speed`, SolverError when Newton fails.
+    full Newton at each, convergence at |R| <= tolerance (|F_c| + |Q_e|). With ``check_divergence`` the
+    tangent K(x_s) - Omega^2 M_P of each step's equilibrium must be positive definite (a stable state):
+    otherwise an InputError names the speeds between which it was lost and :func:`divergence_speed`, the
+    linearised estimate (which, from the reference alone, can fall below the speed at which the
+    nonlinear path loses stability: docs/rotation.md). SolverError when Newton fails.
     """
     omega = system.omega
     info = {"omega_rad_s": omega, "steps": steps, "iterations": 0}
-    if check_divergence and omega > 0.0:
-        w_div = divergence_speed(system)
-        info["divergence_speed_rad_s"] = w_div
-        if omega >= w_div:
-            raise InputError(
-                f"rotor speed = {omega:.6g} rad/s ({omega * 30 / math.pi:.6g} rpm) is at or above the "
-                f"blade's divergence speed {w_div:.6g} rad/s, where the linearised steady state "
-                f"K0 + Omega^2 (K_sigma - M_P) turns singular (spin softening beats stiffness and "
-                f"stress stiffening) and the small-strain steady state has no solution; allowed range "
-                f"[0, {w_div:.6g}) rad/s")
+    w_stable = 0.0
     q = np.array(system.q0, dtype=float)
     x0 = system.model.expand(q)
     scale = np.linalg.norm(system.model.BT @ system.centrifugal_full(x0)) + np.linalg.norm(
         system.external_force(q)) + 1e-300
+    # a Newton step below 1e-12 of the blade's size is round-off (the relative residual of a slow speed
+    # stalls there, its centrifugal load being small against the elastic forces' rounding error)
+    X = system.model.mesh.nodes[:, 0:3]
+    step_floor = 1e-12 * float(np.max(X.max(axis=0) - X.min(axis=0)))
     for k in range(1, steps + 1):
         lam = k / steps
         system.omega = omega * math.sqrt(lam)
@@ -150,12 +192,22 @@ def steady_state(system: CorotatingSystem, *, steps: int = 5, max_iterations: in
             F = _factor(Kt)
             if not F.positive_definite:  # early iterations from q0: no prestress yet (lag modes)
                 F = spla.splu(sp.csc_matrix(Kt))
-            q = q + F.solve(R)
+            dq = F.solve(R)
+            q = q + dq
             info["iterations"] += 1
+            if float(np.max(np.abs(dq))) <= step_floor:  # at the round-off floor of the elastic force
+                rn = float(np.linalg.norm(system.elastic_force(q) + lam * system.external_force(q))) / scale
+                if rn <= 1e3 * tolerance:
+                    break
         else:
             system.omega = omega
             raise SolverError(f"steady rotating state: Newton did not converge at "
                               f"{omega * math.sqrt(lam):.6g} rad/s (relative residual {rn:.3g})")
+        if check_divergence:
+            if not _factor(system.stiffness(q)).positive_definite:
+                raise _unstable(system, omega, w_stable, system.omega,
+                                "the tangent K(x_s) - Omega^2 M_P of the equilibrium turns indefinite")
+            w_stable = system.omega
     system.omega = omega
     info["residual"] = rn
     info["positive_definite"] = bool(_factor(system.stiffness(q)).positive_definite)
@@ -220,15 +272,10 @@ def campbell(model, rotor: Rotor, speeds_rad_s, n_modes: int, *, steps: int = 3,
     F, Z, Mac, Sh = [], [], [], None
     q = np.array(model.q0, dtype=float)
     nt = min(n_modes + extra, model.n)
-    if speeds.size and speeds.max() > 0.0:
-        sysr.omega = float(speeds.max())
-        w_div = divergence_speed(sysr)
-        if speeds.max() >= w_div:
-            steady_state(sysr)  # raises the one-line InputError naming the divergence speed
     for w in speeds:
         sysr.omega = float(w)
         if w > 0:
-            q, _ = steady_state(sysr, steps=steps, check_divergence=False)
+            q, _ = steady_state(sysr, steps=steps)  # InputError where the state is unstable
         f, z, sh = rotating_modes(sysr, q, nt)
         if Sh is None:
             idx = np.arange(n_modes)
