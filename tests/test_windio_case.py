@@ -23,6 +23,7 @@ BASE = {"kind": "windio", "file": "IEA-15-240-RWT", "sections": 6, "elements_aro
     ({"sections": 1}, "geometry.sections"),
     ({"elements_around": 2}, "geometry.elements_around"),
     ({"thickness_at": "edge"}, "geometry.thickness_at"),
+    ({"te_panel_layers": "both"}, "geometry.te_panel_layers"),
     ({"te_min_width": 0.5}, "geometry.te_min_width"),
     ({"webs": "yes"}, "geometry.webs"),
     ({"layup": "x"}, "do not apply to kind = 'windio'"),

@@ -152,15 +152,15 @@ def test_mass_against_the_file(mesh15, iea15):
     ep = bd.elastic
     file_mass = float(np.trapezoid(ep.mass, ep.inertia_grid * bd.length))
     area = element_areas(m)
-    lams = element_laminates(m, bd, "centre")
+    lams = element_laminates(m, bd)  # default: span-mean thickness
     curved = curved_section_arrays(lams, element_curvatures(m))["areal_density"] * area
     flat = np.array([lam.areal_density for lam in lams]) * area
-    mean = np.array([lam.areal_density for lam in element_laminates(m, bd, "mean")]) * area
-    log.info("mass: file %.0f kg, curved %.0f, flat (OML area) %.0f, flat with span-mean thickness %.0f",
-             file_mass, curved.sum(), flat.sum(), mean.sum())
+    centre = np.array([lam.areal_density for lam in element_laminates(m, bd, "centre")]) * area
+    log.info("mass: file %.0f kg, curved %.0f, flat (OML area) %.0f, flat with centre thickness %.0f",
+             file_mass, curved.sum(), flat.sum(), centre.sum())
     assert curved.sum() == pytest.approx(file_mass, rel=0.02)
     assert flat.sum() > curved.sum()  # plies inside a convex OML are shorter around
-    assert mean.sum() == pytest.approx(flat.sum(), rel=0.01)  # centre vs span-mean thickness
+    assert centre.sum() == pytest.approx(flat.sum(), rel=0.01)  # centre vs span-mean thickness
     s = m.info["element_s"]
     sf = np.linspace(0, 1, 4001)
     mf = np.interp(sf, ep.inertia_grid, ep.mass)

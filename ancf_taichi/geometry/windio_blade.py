@@ -144,18 +144,22 @@ def load_turbine(file_or_name) -> dict:
 class Distribution:
     """A quantity along the span: ``values`` at the non-dimensional span positions ``grid`` (0 root, 1 tip).
 
-    Calling it interpolates linearly (constant beyond the ends), as the windIO tools do for thicknesses;
-    ``None`` values (a 2-D chord-wise grid) are not supported here.
+    Calling it interpolates linearly; beyond the ends it keeps the end values, or takes ``outside`` where
+    that is given (a layer's thickness: zero outside its grid, see :class:`Layer`). ``None`` values (a 2-D
+    chord-wise grid) are not supported here.
     """
 
     grid: np.ndarray
     values: np.ndarray
+    outside: float | None = None
 
     def __call__(self, s):
-        return np.interp(s, self.grid, self.values)
+        if self.outside is None:
+            return np.interp(s, self.grid, self.values)
+        return np.interp(s, self.grid, self.values, left=self.outside, right=self.outside)
 
     @classmethod
-    def from_file(cls, entry: dict, where: str) -> "Distribution":
+    def from_file(cls, entry: dict, where: str, outside: float | None = None) -> "Distribution":
         grid = np.asarray(entry["grid"], dtype=float)
         values = np.asarray(entry["values"], dtype=float)
         if grid.ndim != 1 or values.shape != grid.shape:
@@ -163,7 +167,7 @@ class Distribution:
                              f"(got {grid.shape} and {values.shape})")
         if np.any(np.diff(grid) < 0):
             raise InputError(f"{where}.grid must be increasing")
-        return cls(grid, values)
+        return cls(grid, values, outside)
 
 
 @dataclass(frozen=True)
@@ -197,7 +201,10 @@ class Layer:
     """A layer of the shell or of a web: its material, its extent around the section as non-dimensional arc
     positions along the span (``start_nd_arc``, ``end_nd_arc``; resolved through the anchors; ``None``
     where the file defines the anchor only parametrically), thickness (m) and fibre orientation (deg)
-    along the span. ``web`` names the web a web layer belongs to (arc positions then run across the web)."""
+    along the span. A layer exists only over its thickness grid: its thickness is zero outside it (the
+    22-MW file's spar caps start at s = 0.05 with 47 mm; held constant to the root they would add 3.5 %
+    to the blade's mass, and the file's own mass per length at the root, 3,619 kg/m, is that of the
+    shell without them, docs/windio.md). ``web`` names the web a web layer belongs to (arc positions then run across the web)."""
 
     name: str
     material: str
@@ -400,7 +407,7 @@ def blade_description(turbine: dict, source: str = "", require_structure: bool =
         if thick["grid"] and isinstance(thick["grid"][0], list):
             raise InputError(f"{lw}.thickness: a 2-D (span and chord) thickness grid is not supported yet")
         fo = ly.get("fiber_orientation", {"grid": [0.0, 1.0], "values": [0.0, 0.0]})
-        layers.append(Layer(ly["name"], ly["material"], Distribution.from_file(thick, f"{lw}.thickness"),
+        layers.append(Layer(ly["name"], ly["material"], Distribution.from_file(thick, f"{lw}.thickness", outside=0.0),
                             Distribution.from_file(fo, f"{lw}.fiber_orientation"), s, e, sa, ea, ly.get("web")))
 
     ep = structure.get("elastic_properties") or blade.get("elastic_properties")

@@ -73,7 +73,8 @@ class WindioMeshOptions:
     te_min_width: float = 0.002  # chord fractions
     min_gap: float = 0.004  # nd arc
     min_width_ratio: float = MIN_WIDTH_RATIO  # smallest interval width along the span / its mean
-    thickness_at: str = "centre"  # or "mean": layer thickness at the element centre / its span average
+    thickness_at: str = "mean"  # or "centre": layer thickness averaged over the element span / at its centre
+    te_panel_layers: str = "suction"  # or "skins": a flatback TE panel's stack (materials/windio_layup.py)
 
     def __post_init__(self):
         check_int("geometry.sections", self.sections, 1, 2000)
@@ -86,6 +87,9 @@ class WindioMeshOptions:
             check_range("geometry.element_size", self.element_size, 0.0, 1e3, lo_open=True)
         if self.thickness_at not in ("centre", "mean"):
             raise InputError(f"geometry.thickness_at = {self.thickness_at!r} is not one of ['centre', 'mean']")
+        if self.te_panel_layers not in ("suction", "skins"):
+            raise InputError(f"geometry.te_panel_layers = {self.te_panel_layers!r} is not one of "
+                             "['suction', 'skins']")
 
 
 def _pchip(grid, values):

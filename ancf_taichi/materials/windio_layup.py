@@ -5,15 +5,25 @@ section, so one set of layers covers it. Its laminate is the file's layers, in t
 stacks them from the outer mould line inward), that cover the element's centre arc position ``nd`` at its
 span centre ``s`` and have non-zero thickness there:
 
-- thickness: ``thickness_at = "centre"`` takes each layer's thickness at the element's span centre;
-  ``"mean"`` its average over the element's span (4-point Gauss in s), which is what the mass of an
-  element with the thickness varying linearly in between would be. The ShellSection is constant per
-  element either way (the kernels take one section per element);
+- thickness: ``thickness_at = "mean"`` (default) takes each layer's average over the element's span
+  (4-point Gauss in s), the element's mass of the file's linearly interpolated thickness; ``"centre"``
+  its thickness at the element's span centre, which overestimates the mass where the thickness has a
+  kink inside the element (the 22-MW root buildup falls from 52 to 17 mm between s = 0.02 and 0.05:
+  +3.3 % on the blade's mass at 20 sections, docs/windio.md). The ShellSection is constant per element
+  either way (the kernels take one section per element);
 - fibre angle: the layer's ``fiber_orientation`` (degrees) from the span direction (ref_dir = the
   blade's z axis projected on the element), positive about the outward normal;
 - reference surface: the outer mould line for the skin and the TE panel (``reference = "outer"``, plies
   at z < 0 inside the blade); the web's mid-surface for the webs (``"mid"``);
-- the TE panel takes the stack at the suction-side TE (nd = 0+), the webs their own layers.
+- the TE panel: where it is cut into the skin (a TE gap below ``te_min_width``, the cut delta in nd) it
+  replaces the skin strips [0, delta] and [1 - delta, 1] and takes the suction-side stack at
+  nd = delta / 2, TE reinforcement included. On a flatback the panel spans the file's TE gap, which lies
+  outside windIO's nd arc, so the file puts no layer there: ``te_panel_layers = "suction"`` (default)
+  gives it the suction-side TE stack (TE reinforcement included), ``"skins"`` only the layers present at
+  both corners (nd = 0+ and 1-: the skins that run from TE to TE). The 22-MW blade's flatback is up to
+  1.7 m wide, and the reinforcement on it adds 1.45 t (+1.7 %) that the file's mass does not have; on
+  the 15-MW blade (gaps up to 11 cm) the reinforcement there is worth 3 % of the first edgewise
+  frequency, which the file's 6x6 supports (docs/windio.md). The webs take their own layers.
 
 Materials: orthotropic (E, G, nu as [1, 2, 3], [12, 13, 23], [12, 13, 23]) become orthotropic plies
 (E1, E2, G12, nu12 used by the thin-shell energy), isotropic ones isotropic plies.
@@ -29,7 +39,7 @@ from .ply import Ply
 
 SPAN_DIRECTION = (0.0, 0.0, 1.0)  # the blade-root frame's pitch axis: the fibre reference direction
 THICKNESS_RULES = ("centre", "mean")
-TE_PANEL_ND = 1e-9  # the TE panel's stack: the layers at the suction-side TE
+TE_PANEL_ND = 1e-9  # a flatback TE panel's stack: the layers at both TE corners, nd = 0+ and 1-
 
 
 def windio_ply(m) -> Ply:
@@ -52,7 +62,7 @@ def _span_thickness(layer, s0: float, s1: float, rule: str) -> float:
     return float(np.sum(w * layer.thickness(s0 + (s1 - s0) * x)))
 
 
-def element_laminates(mesh, bd, thickness_at: str = "centre") -> list[Laminate]:
+def element_laminates(mesh, bd, thickness_at: str = "mean") -> list[Laminate]:
     """One Laminate per element of a windIO mesh (see the module docstring).
 
     Raises
@@ -79,8 +89,18 @@ def element_laminates(mesh, bd, thickness_at: str = "centre") -> list[Laminate]:
             names = [ly.name for ly in bd.layers if ly.web == web]
             reference, where = "mid", f"web {web!r}"
         else:
-            nd = TE_PANEL_ND if p == 1 else float(nd_el[e])
-            names = kp.layers_at(s, nd)
+            if p == 1:
+                delta = kp.surface.te_cut(s, kp.opt.te_min_width)
+                if delta > 0.0 or kp.opt.te_panel_layers == "suction":  # the panel is cut into the skin: it replaces the strips [0, delta], [1 - delta, 1]
+                    nd = 0.5 * delta
+                    names = kp.layers_at(s, nd)
+                else:  # "skins" on a flatback between the file's TE points: the layers running TE to TE
+                    nd = TE_PANEL_ND
+                    other = set(kp.layers_at(s, 1.0 - TE_PANEL_ND))
+                    names = [n for n in kp.layers_at(s, nd) if n in other]
+            else:
+                nd = float(nd_el[e])
+                names = kp.layers_at(s, nd)
             reference, where = "outer", f"the shell at nd = {nd:.4f}"
         stack = []
         for name in names:
@@ -165,7 +185,7 @@ def curved_section_arrays(laminates: list, curvature: np.ndarray) -> dict:
     return {"A": A, "B": B, "D": D, "areal_density": rho}
 
 
-def windio_skin(mesh, bd, thickness_at: str = "centre", curvature: bool = True):
+def windio_skin(mesh, bd, thickness_at: str = "mean", curvature: bool = True):
     """The LaminatedSkin (materials/skin.py) of a windIO mesh: the file's layups per element, with the
     curvature-corrected A, B, D and areal density (``curved_section_arrays``) unless ``curvature`` is
     False (the flat-laminate values about the outer mould line)."""
