@@ -27,6 +27,7 @@ SECTION_MODELS = ("paper2", "paper6", "fit")
 SKINS = ("joined", "open")
 TRAILING_EDGES = ("closed", "open")
 PLATE_EDGES = ("x_min", "x_max", "y_min", "y_max")
+WINDIO_EDGES = ("le",)  # a windIO blade's skin node column nearest the LE, root to tip (geometry/windio_mesh.py)
 #: range of the lengths chord, span, plate sides and thickness, m: a micrometre to a thousand kilometres
 #: spans any structure this code is for; lengths near 1e308 overflow in the geometry (chord = 1e308 ended
 #: in a scipy traceback before this bound) and near 1e-300 underflow (a degenerate reference surface)
@@ -279,13 +280,14 @@ class PointLoad:
 
 @dataclass(frozen=True)
 class EdgeLoad:
-    """A total force (N) spread uniformly along a plate edge."""
+    """A total force (N) spread uniformly along a plate edge, or along a windIO blade's LE node column
+    (``edge = "le"``: a span-wise line load of force / the column's length, N/m)."""
 
     edge: str = "x_max"
     force: tuple = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        check_choice("loads.edge.edge", self.edge, PLATE_EDGES)
+        check_choice("loads.edge.edge", self.edge, PLATE_EDGES + WINDIO_EDGES)
         object.__setattr__(self, "force", check_vector("loads.edge.force", self.force))
 
 

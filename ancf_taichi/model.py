@@ -279,6 +279,12 @@ class Model:
         self.stats["t_tangent"] += time.perf_counter() - t0
         return Ke
 
+    def set_constant_loads(self, loads) -> None:
+        """Replace the constant loads (a LoadsConfig: gravity, point and edge loads) and reassemble them,
+        keeping the model (one compile, one mass matrix) for several load cases."""
+        self.loads_config = loads
+        self._assemble_constant_loads()
+
     def _assemble_constant_loads(self) -> None:
         """Q_const (full) and its reduction from the LoadsConfig: gravity (Eq. 37, with the section's
         areal density), point and edge loads (Eq. 36)."""

@@ -1,16 +1,18 @@
-"""The IEA 15-MW reference blade from its windIO file as a composite ANCF shell with two shear webs:
-mass per length against the file, first six modes against the cross-check beam of the file's own 6x6
-sectional properties, and their convergence with the span sections and the elements around.
+"""The IEA 15-MW (two shear webs) or 22-MW (three) reference blade from its windIO file as a composite
+ANCF shell: mass per length against the file, first six modes against the cross-check beam of the file's
+own 6x6 sectional properties, and their convergence with the span sections and the elements around.
 
-Case: ``examples/cases/iea15_blade.toml`` (``[geometry] kind = "windio"``, file "IEA-15-240-RWT" shipped
-with windio, root clamped, webs bonded, TE panel bonded). The beam: analyses/beam_reference.py
-(Euler-Bernoulli, condensed 6x6 bending stiffness, twist-coupled, 60 elements).
+Case: ``examples/cases/iea15_blade.toml`` or ``iea22_blade.toml`` (``--turbine iea15 | iea22``;
+``[geometry] kind = "windio"``, the files shipped with windio, root clamped, webs bonded, TE panel
+bonded). The beam: analyses/beam_reference.py (Euler-Bernoulli, condensed 6x6 bending stiffness,
+twist-coupled, 60 elements). examples/iea22_blade.py runs this script with ``--turbine iea22``.
 
-Figures (``--out``): ``iea15_mass.png`` (mass per length, model rows and the file's inertia_matrix.mass),
-``iea15_modes.png`` (frequencies of the model at each resolution beside the beam's), and a table
-``iea15_convergence.md`` / ``.json`` (mass, f1 to f6 with labels, wall time per resolution).
+Figures (``--out``, prefix the turbine): ``iea15_mass.png`` (mass per length, model rows and the file's
+inertia_matrix.mass), ``iea15_modes.png`` (frequencies of the model at each resolution beside the beam's),
+and a table ``iea15_convergence.md`` / ``.json`` (mass, f1 to f6 with labels, wall time per resolution).
 
     python examples/iea15_blade.py --out docs/figures [--grid 20x32,30x32,40x32,60x32,40x24,40x48]
+    python examples/iea15_blade.py --turbine iea22 --out docs/figures --grid 20x32,30x32,40x32,60x32
 """
 from __future__ import annotations
 
@@ -24,20 +26,21 @@ import numpy as np
 
 from ancf_taichi.config import Case
 
-CASE = Path(__file__).with_name("cases") / "iea15_blade.toml"
-log = logging.getLogger("iea15_blade")
+CASES = Path(__file__).with_name("cases")
+TURBINES = {"iea15": ("IEA-15-240-RWT", "IEA 15-MW"), "iea22": ("IEA-22-280-RWT", "IEA 22-MW")}
+log = logging.getLogger("iea_blade")
 
 
-def run_one(sections: int, around: int, out: Path) -> dict:
+def run_one(sections: int, around: int, out: Path, turbine: str = "iea15") -> dict:
     from ancf_taichi.analyses.common import build_model
     from ancf_taichi.analyses.modes import compute_modes
     from ancf_taichi.analyses.windio_checks import beam_comparison, mass_report, mode_labels
 
-    case = Case.load(CASE)
+    case = Case.load(CASES / f"{turbine}_blade.toml")
     g = dict(case.geometry.__dict__, sections=sections, elements_around=around)
-    case = Case.from_dict({"name": f"iea15_{sections}x{around}", "geometry": g,
+    case = Case.from_dict({"name": f"{turbine}_{sections}x{around}", "geometry": g,
                            "solver": {"kind": "modes", "n_modes": 6},
-                           "output": {"dir": str(out / f"iea15_{sections}x{around}"), "plots": False,
+                           "output": {"dir": str(out / f"{turbine}_{sections}x{around}"), "plots": False,
                                       "vtk": False}})
     t0 = time.perf_counter()
     model, _ = build_model(case)
@@ -55,11 +58,14 @@ def run_one(sections: int, around: int, out: Path) -> dict:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--turbine", choices=sorted(TURBINES), default="iea15")
     p.add_argument("--out", default="results/figures")
     p.add_argument("--grid", default="20x32,30x32,40x32,60x32,40x24,40x48",
                    help="comma-separated SECTIONSxAROUND resolutions")
-    p.add_argument("--from-json", help="replot a previous iea15_convergence.json")
+    p.add_argument("--from-json", help="replot a previous <turbine>_convergence.json")
     a = p.parse_args(argv)
+    tag = a.turbine
+    file, title = TURBINES[tag]
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -72,13 +78,13 @@ def main(argv=None) -> int:
         rows = []
         for item in a.grid.split(","):
             ns, na = (int(v) for v in item.lower().split("x"))
-            rows.append(run_one(ns, na, out / "runs"))
+            rows.append(run_one(ns, na, out / "runs", tag))
             log.info("%d x %d: %s Hz", ns, na, np.round(rows[-1]["frequencies_hz"], 4))
-        (out / "iea15_convergence.json").write_text(json.dumps({"rows": rows}, indent=1))
+        (out / f"{tag}_convergence.json").write_text(json.dumps({"rows": rows}, indent=1))
     from ancf_taichi.analyses.beam_reference import blade_beam
     from ancf_taichi.geometry.windio_blade import load_blade
 
-    beam = blade_beam(load_blade("IEA-15-240-RWT"))
+    beam = blade_beam(load_blade(file))
     lines = ["| sections x around | elements | free coords | mass (kg) | vs file | f1 | f2 | f3 | f4 | f5 | f6 | "
              "set-up + eigen (s) |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -88,13 +94,13 @@ def main(argv=None) -> int:
                      f"{r['setup_s']:.0f} + {r['eigen_s']:.0f} |")
     fb = " | ".join(f"{f:.4f} {lab[0]}" for f, lab in zip(beam.frequencies, beam.labels))
     lines.append(f"| beam (60 EB elements) | | | {beam.mass:,.0f} | | {fb} | |")
-    (out / "iea15_convergence.md").write_text("\n".join(lines) + "\n")
+    (out / f"{tag}_convergence.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     from ancf_taichi.viz.windio import plot_mass_distribution
 
     finest = max(rows, key=lambda r: (r["sections"], r["elements_around"]))
-    plot_mass_distribution(finest["mass"], out / "iea15_mass.png",
-                           title=f"IEA 15-MW blade, {finest['sections']} x {finest['elements_around']} "
+    plot_mass_distribution(finest["mass"], out / f"{tag}_mass.png",
+                           title=f"{title} blade, {finest['sections']} x {finest['elements_around']} "
                                  "ANCF shell vs the windIO file")
     from ancf_taichi.viz.geometry import _pyplot, _save
 
@@ -114,8 +120,8 @@ def main(argv=None) -> int:
     ax.set_ylabel("frequency (Hz)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    ax.set_title("IEA 15-MW blade, clamped: ANCF composite shell vs Euler-Bernoulli beam", fontsize=9)
-    _save(fig, out / "iea15_modes.png", 110)
+    ax.set_title(f"{title} blade, clamped: ANCF composite shell vs Euler-Bernoulli beam", fontsize=9)
+    _save(fig, out / f"{tag}_modes.png", 110)
     return 0
 
 

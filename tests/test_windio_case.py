@@ -117,3 +117,39 @@ def test_geometry_verb_reports_mass_sections_and_layup_fields(tmp_path):
     vtu = (tmp_path / "reference.vtu").read_text()
     for field in ("layup_id", "thickness", "areal_density", "n_plies", "skin"):
         assert f'Name="{field}"' in vtu
+
+
+def test_static_beam_deflections_of_a_uniform_beam():
+    """beam_reference.static_tip_deflection: q L^4 / (8 EI) in both planes for a uniform straight beam;
+    the flapwise weight equals flapwise_weight_deflection (its (u, v) along -x, -y); an axial load bends
+    only a curved (prebent) axis: M = q_z times the prebend offset."""
+    from ancf_taichi.analyses.beam_reference import (flapwise_weight_deflection, gravity_tip_deflection,
+                                                     static_tip_deflection)
+    from types import SimpleNamespace
+
+    K = np.diag([1e9, 1e9, 1e10, 3e8, 2e8, 1e8])  # K44 edgewise, K55 flapwise (the files' frame)
+    L, m, q = 40.0, 100.0, 1.0e3
+    ep = SimpleNamespace(stiffness=np.stack([K, K]), stiffness_grid=np.array([0.0, 1.0]),
+                         inertia_grid=np.array([0.0, 1.0]), mass=np.array([m, m]))
+    straight = SimpleNamespace(elastic=ep, length=L, twist=lambda x: np.zeros_like(x), source="", turbine="u",
+                               span_grid=np.array([0.0, 1.0]), reference_axis=np.array([[0, 0, 0], [0, 0, L]], float))
+    const = lambda f: (lambda x: np.tile(np.asarray(f, float), (x.size, 1)))
+    assert static_tip_deflection(straight, const([-q, 0, 0])) == pytest.approx([-q * L**4 / (8 * 2e8), 0, 0],
+                                                                               rel=1e-6, abs=1e-9)
+    assert static_tip_deflection(straight, const([0, q, 0])) == pytest.approx([0, q * L**4 / (8 * 3e8), 0],
+                                                                              rel=1e-6, abs=1e-9)
+    assert np.abs(static_tip_deflection(straight, const([0, 0, q]))).max() < 1e-12
+    # a constant 20 deg twist couples the planes; the flap weight agrees with the older routine
+    twisted = SimpleNamespace(**{**straight.__dict__, "twist": lambda x: np.full_like(x, 20.0)})
+    u = gravity_tip_deflection(twisted, (-9.81, 0, 0))
+    uo, vo = flapwise_weight_deflection(twisted)
+    assert (u[0], u[1]) == pytest.approx((-uo, -vo), rel=1e-9) and abs(u[1]) > 0.05 * abs(u[0])
+    # a parabolic prebend x = -c z^2 under an axial load q_z: M_y(s) = int q (x(xi) - x(s)) dxi
+    c = 5.0 / L**2
+    grid = np.linspace(0, 1, 201)
+    bent = SimpleNamespace(**{**straight.__dict__, "span_grid": grid,
+                              "reference_axis": np.stack([-c * (grid * L) ** 2, 0 * grid, grid * L], 1)})
+    s = np.linspace(0, L, 20001)
+    My = q * c * (((L**3 - s**3) / 3) - s**2 * (L - s))  # int_s^L q (x(s) - x(xi)) dxi, x = -c z^2
+    w = np.trapezoid(My / 2e8 * (L - s), s)  # curvature about y times the unit-load moment arm
+    assert abs(static_tip_deflection(bent, const([0, 0, q]))[0]) == pytest.approx(abs(w), rel=1e-3)

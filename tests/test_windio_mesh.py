@@ -168,3 +168,17 @@ def test_mass_against_the_file(mesh15, iea15):
         sel = (sf >= a) & (sf <= b)
         ref = np.trapezoid(mf[sel], sf[sel] * bd.length)
         assert curved[(s >= a) & (s < b)].sum() == pytest.approx(ref, rel=0.08)
+
+
+def test_le_edge_carries_a_uniform_line_load(mesh15, iea15):
+    """``loads.edge`` with edge = "le": the skin column nearest the LE from root to tip; its generalised
+    force sums to the total force on the position coordinates (a rigid translation does the work F . d)."""
+    from ancf_taichi.loads.concentrated import edge_force, edge_length
+
+    m = mesh15
+    L = edge_length(m, "le")
+    assert len(m.info["edges"]["le"]) == m.info["skin_elements"].shape[0]
+    assert L == pytest.approx(iea15.length, rel=0.03)  # the LE runs nearly along the reference axis
+    F = np.array([-1.0e3 * L, 2.0e2, 0.0])
+    Q = edge_force(m, "le", F).reshape(-1, 9)
+    assert Q[:, :3].sum(axis=0) == pytest.approx(F, rel=1e-9, abs=1e-6)

@@ -244,7 +244,9 @@ def blade_beam(blade, n_elements: int = 60, n_modes: int = 6, stiffness: str = "
 
 def flapwise_weight_deflection(blade, g: float = 9.81, n: int = 4001, twist_sign: float = 1.0) -> np.ndarray:
     """Tip deflection (u, v) of the clamped beam under its own weight acting flapwise (along the root
-    frame's -x, towards the pressure side), m: u along -x (positive in the load's direction), v along y.
+    frame's -x, towards the pressure side), m: u along -x (positive in the load's direction), v along -y
+    (the basis in which the twisted tensor's coupling has the sign of the ANCF shell's, whose TE tip moves
+    to +y: tests/test_windio_case.py compares -u_y with v).
 
     Statically determinate: the bending moment of the distributed load q = g m(s) about the section at s
     is M(s) = int_s^L q(xi) (xi - s) dxi (about the edgewise axis), the curvature vector
@@ -272,6 +274,68 @@ def flapwise_weight_deflection(blade, g: float = 9.81, n: int = 4001, twist_sign
     M = tail(q * s) - s * tail(q)
     kappa = np.linalg.solve(Droot, np.stack([M, np.zeros_like(M)], axis=1)[..., None])[..., 0]
     return np.array([np.trapezoid(kappa[:, k] * (L - s), s) for k in range(2)])
+
+
+def _tail(f: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """int_s^L f dxi at every s (cumulative trapezoids from the tip), f (n, ...)."""
+    seg = 0.5 * (f[1:] + f[:-1]) * np.diff(s).reshape(-1, *([1] * (f.ndim - 1)))
+    return np.concatenate([np.cumsum(seg[::-1], axis=0)[::-1], np.zeros((1, *f.shape[1:]))])
+
+
+def static_tip_deflection(blade, line_load, n: int = 4001, twist_sign: float = 1.0,
+                          curved: bool = True) -> np.ndarray:
+    """Linear tip displacement (ux, uy, uz) of the clamped beam under a distributed dead load, m (root
+    frame).
+
+    ``line_load(x)``: force per unit length (N/m), (n, 3) in the root frame, at the non-dimensional span
+    positions x (e.g. gravity: ``lambda x: mass(x)[:, None] * g``). The bending moment at the section s
+    is M(s) = int_s^L (r(xi) - r(s)) x q(xi) dxi with r the file's reference axis (prebend and sweep
+    included where ``curved``; else the straight axis (0, 0, s)), so a load along the span bends a prebent
+    blade too. Its components about the root frame's x and y axes give the curvature through the twisted
+    condensed bending tensor of :func:`flapwise_weight_deflection` (torsion and the axis' inclination
+    neglected), and the tip displacement along e is int kappa . M_e ds with M_e the moment of a unit tip
+    force along e (unit-load theorem). For a straight uniform beam: q L^4 / (8 EI) for a uniform q.
+    """
+    ep = blade.elastic
+    if ep is None:
+        raise InputError(f"geometry.file = '{blade.source or blade.turbine}': no elastic_properties")
+    L = blade.length
+    D = section_bending(ep.stiffness, "condensed")
+    s = np.linspace(0.0, L, n)
+    x = s / L
+    Ds = np.stack([[np.interp(x, ep.stiffness_grid, D[:, a, b]) for b in range(2)] for a in range(2)]
+                  ).transpose(2, 0, 1)
+    th = twist_sign * np.radians(blade.twist(x))
+    c, sn = np.cos(th), np.sin(th)
+    R = np.stack([np.stack([c, -sn], -1), np.stack([sn, c], -1)], -2)
+    Droot = np.einsum("nia,nij,njb->nab", R, Ds, R)
+    if curved:
+        r = np.stack([np.interp(x, blade.span_grid, blade.reference_axis[:, k]) for k in range(3)], axis=1)
+        r = r - r[:1]
+    else:
+        r = np.stack([np.zeros(n), np.zeros(n), s], axis=1)
+    q = np.asarray(line_load(x), float).reshape(n, 3)
+    M = _tail(np.cross(r, q), s) - np.cross(r, _tail(q, s))
+
+    def basis(Mv):  # the moments of deflections along -x and -y: the (u, v) of flapwise_weight_deflection
+        return np.stack([-Mv[:, 1], Mv[:, 0]], axis=1)
+
+    kappa = np.linalg.solve(Droot, basis(M)[..., None])[..., 0]
+    u = np.zeros(3)
+    for k in range(3):
+        e = np.zeros(3)
+        e[k] = 1.0
+        Me = np.cross(r[-1:] - r, e[None, :])
+        u[k] = np.trapezoid(np.sum(kappa * basis(Me), axis=1), s)
+    return u
+
+
+def gravity_tip_deflection(blade, gravity, **kw) -> np.ndarray:
+    """:func:`static_tip_deflection` under the file's mass per length in the gravity field ``gravity``
+    (m/s^2, root frame)."""
+    ep = blade.elastic
+    g = np.asarray(gravity, float).reshape(3)
+    return static_tip_deflection(blade, lambda x: np.interp(x, ep.inertia_grid, ep.mass)[:, None] * g, **kw)
 
 
 # published values of the blade alone, clamped at the root

@@ -490,7 +490,10 @@ def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
             "stations": s_st, "station": np.concatenate(node_S), "columns": cols, "surface": surface,
             "keypoints": kp, "column_X": X, "webs": web_info, "span": L, "turbine": bd.turbine, "options": opt,
             "skin_grid": skin_ids, "panel_grid": panel_ids, "skin_elements": skin_el, "panel_elements": panel_el,
-            "part_names": ["skin", "te_panel"] + [w.name for w in webs]}
+            "part_names": ["skin", "te_panel"] + [w.name for w in webs],
+            # edge loads: the skin node column nearest the LE at the tip (x = 0 sides of the elements
+            # starting there), root to tip: a span-wise line load (loads.edge, edge = "le")
+            "edges": {"le": [(int(skin_el[j, min(le_col, n_cols - 2)]), "x_min") for j in range(skin_el.shape[0])]}}
     return Mesh(nodes=nodes, elements=np.asarray(elements, np.int64), size=np.asarray(size, float),
                 points=points, clamped=np.concatenate([skin_ids[0], panel_ids[0]]).astype(np.int64),
                 ties=tuple(ties), junctions=np.asarray(junctions, np.int64).reshape(-1, 4), kind="windio",
