@@ -91,8 +91,9 @@ def element_laminates(mesh, bd, thickness_at: str = "mean") -> list[Laminate]:
         else:
             if p == 1:
                 delta = kp.surface.te_cut(s, kp.opt.te_min_width)
-                if delta > 0.0 or kp.opt.te_panel_layers == "suction":  # the panel is cut into the skin: it replaces the strips [0, delta], [1 - delta, 1]
-                    nd = 0.5 * delta
+                # cut into the skin, the panel replaces the strips [0, delta] and [1 - delta, 1]
+                if delta > 0.0 or kp.opt.te_panel_layers == "suction":
+                    nd = max(0.5 * delta, TE_PANEL_ND)
                     names = kp.layers_at(s, nd)
                 else:  # "skins" on a flatback between the file's TE points: the layers running TE to TE
                     nd = TE_PANEL_ND
