@@ -96,7 +96,8 @@ def main(argv=None) -> int:
             lambda: run_transient(case(solver, "transient"), progress=False, model=model))
     res["load_avg_end"] = os.getloadavg()
     for name, s in summaries.items():  # the numbers each stage produced, for the table
-        keep = {k: v for k, v in s.items() if k in ("frequencies_hz", "tip", "points", "steps", "stats")}
+        keep = {k: v for k, v in s.items() if k in ("frequencies_hz", "status", "tip_displacements", "load_factor",
+                                                    "t_reached", "solver_stats")}
         res.setdefault("results", {})[name] = keep
 
     print(f"{args.turbine}: {res['sections']} sections x {res['elements_around']} around, "
