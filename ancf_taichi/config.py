@@ -27,6 +27,7 @@ SECTION_MODELS = ("paper2", "paper6", "fit")
 SKINS = ("joined", "open")
 TRAILING_EDGES = ("closed", "open")
 PLATE_EDGES = ("x_min", "x_max", "y_min", "y_max")
+WINDIO_EDGES = ("le",)  # a windIO blade's skin node column nearest the LE, root to tip (geometry/windio_mesh.py)
 #: range of the lengths chord, span, plate sides and thickness, m: a micrometre to a thousand kilometres
 #: spans any structure this code is for; lengths near 1e308 overflow in the geometry (chord = 1e308 ended
 #: in a scipy traceback before this bound) and near 1e-300 underflow (a degenerate reference surface)
@@ -118,7 +119,8 @@ class GeometryConfig:
     te_min_width: float = 0.002  # chords: sharp TEs are opened to a panel this wide
     min_gap: float = 0.004  # nd arc: nearly coincident region boundaries are spread to this
     min_width_ratio: float = 0.7  # each region keeps this fraction of its mean width along the span
-    thickness_at: str = "centre"  # layer thickness at the element centre or its span "mean"
+    thickness_at: str = "mean"  # layer thickness averaged over the element's span, or at its "centre"
+    te_panel_layers: str = "suction"  # a flatback TE panel: the suction-side TE stack, or the TE-to-TE "skins"
     laminate_curvature: bool = True  # plies' area scaled by (1 + kappa z) (materials/windio_layup.py)
     isotropic_fallback: bool = False  # a file without internal structure: the [material] shell
 
@@ -195,7 +197,8 @@ class GeometryConfig:
         return WindioMeshOptions(sections=self.sections, elements_around=self.elements_around,
                                  element_size=self.element_size, elements_per_web=self.elements_per_web,
                                  webs=self.webs, te_min_width=self.te_min_width, min_gap=self.min_gap,
-                                 min_width_ratio=self.min_width_ratio, thickness_at=self.thickness_at)
+                                 min_width_ratio=self.min_width_ratio, thickness_at=self.thickness_at,
+                                 te_panel_layers=self.te_panel_layers)
 
     def _check_windio(self) -> None:
         """kind = 'windio': the file (resolved, not read: that happens once, in build_mesh) and the mesh
@@ -281,13 +284,14 @@ class PointLoad:
 
 @dataclass(frozen=True)
 class EdgeLoad:
-    """A total force (N) spread uniformly along a plate edge."""
+    """A total force (N) spread uniformly along a plate edge, or along a windIO blade's LE node column
+    (``edge = "le"``: a span-wise line load of force / the column's length, N/m)."""
 
     edge: str = "x_max"
     force: tuple = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        check_choice("loads.edge.edge", self.edge, PLATE_EDGES)
+        check_choice("loads.edge.edge", self.edge, PLATE_EDGES + WINDIO_EDGES)
         object.__setattr__(self, "force", check_vector("loads.edge.force", self.force))
 
 

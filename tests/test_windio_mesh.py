@@ -152,15 +152,15 @@ def test_mass_against_the_file(mesh15, iea15):
     ep = bd.elastic
     file_mass = float(np.trapezoid(ep.mass, ep.inertia_grid * bd.length))
     area = element_areas(m)
-    lams = element_laminates(m, bd, "centre")
+    lams = element_laminates(m, bd)  # default: span-mean thickness
     curved = curved_section_arrays(lams, element_curvatures(m))["areal_density"] * area
     flat = np.array([lam.areal_density for lam in lams]) * area
-    mean = np.array([lam.areal_density for lam in element_laminates(m, bd, "mean")]) * area
-    log.info("mass: file %.0f kg, curved %.0f, flat (OML area) %.0f, flat with span-mean thickness %.0f",
-             file_mass, curved.sum(), flat.sum(), mean.sum())
+    centre = np.array([lam.areal_density for lam in element_laminates(m, bd, "centre")]) * area
+    log.info("mass: file %.0f kg, curved %.0f, flat (OML area) %.0f, flat with centre thickness %.0f",
+             file_mass, curved.sum(), flat.sum(), centre.sum())
     assert curved.sum() == pytest.approx(file_mass, rel=0.02)
     assert flat.sum() > curved.sum()  # plies inside a convex OML are shorter around
-    assert mean.sum() == pytest.approx(flat.sum(), rel=0.01)  # centre vs span-mean thickness
+    assert centre.sum() == pytest.approx(flat.sum(), rel=0.01)  # centre vs span-mean thickness
     s = m.info["element_s"]
     sf = np.linspace(0, 1, 4001)
     mf = np.interp(sf, ep.inertia_grid, ep.mass)
@@ -168,3 +168,17 @@ def test_mass_against_the_file(mesh15, iea15):
         sel = (sf >= a) & (sf <= b)
         ref = np.trapezoid(mf[sel], sf[sel] * bd.length)
         assert curved[(s >= a) & (s < b)].sum() == pytest.approx(ref, rel=0.08)
+
+
+def test_le_edge_carries_a_uniform_line_load(mesh15, iea15):
+    """``loads.edge`` with edge = "le": the skin column nearest the LE from root to tip; its generalised
+    force sums to the total force on the position coordinates (a rigid translation does the work F . d)."""
+    from ancf_taichi.loads.concentrated import edge_force, edge_length
+
+    m = mesh15
+    L = edge_length(m, "le")
+    assert len(m.info["edges"]["le"]) == m.info["skin_elements"].shape[0]
+    assert L == pytest.approx(iea15.length, rel=0.03)  # the LE runs nearly along the reference axis
+    F = np.array([-1.0e3 * L, 2.0e2, 0.0])
+    Q = edge_force(m, "le", F).reshape(-1, 9)
+    assert Q[:, :3].sum(axis=0) == pytest.approx(F, rel=1e-9, abs=1e-6)
