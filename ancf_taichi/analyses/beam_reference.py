@@ -278,23 +278,27 @@ def flapwise_weight_deflection(blade, g: float = 9.81, n: int = 4001, twist_sign
     if ep is None:
         raise InputError(f"geometry.file = '{blade.source or blade.turbine}': no elastic_properties")
     L = blade.length
-    D = section_bending(ep.stiffness, "condensed")
     s = np.linspace(0.0, L, n)
     x = s / L
+    Droot = _root_frame_bending(blade, x, twist_sign)
+    q = g * np.interp(x, ep.inertia_grid, ep.mass)
+    # M(s) = int_s^L q (xi - s) dxi = (int_s^L q xi) - s (int_s^L q), by cumulative trapezoids from the tip
+    M = _tail(q * s, s) - s * _tail(q, s)
+    kappa = np.linalg.solve(Droot, np.stack([M, np.zeros_like(M)], axis=1)[..., None])[..., 0]
+    return np.array([np.trapezoid(kappa[:, k] * (L - s), s) for k in range(2)])
+
+
+def _root_frame_bending(blade, x: np.ndarray, twist_sign: float = 1.0) -> np.ndarray:
+    """(n, 2, 2) condensed bending tensor of the file's sections at the span positions x, turned from the
+    section frame into the root frame by the local twist."""
+    ep = blade.elastic
+    D = section_bending(ep.stiffness, "condensed")
     Ds = np.stack([[np.interp(x, ep.stiffness_grid, D[:, a, b]) for b in range(2)] for a in range(2)]
                   ).transpose(2, 0, 1)
     th = twist_sign * np.radians(blade.twist(x))
     c, sn = np.cos(th), np.sin(th)
     R = np.stack([np.stack([c, -sn], -1), np.stack([sn, c], -1)], -2)
-    Droot = np.einsum("nia,nij,njb->nab", R, Ds, R)
-    q = g * np.interp(x, ep.inertia_grid, ep.mass)
-    # M(s) = int_s^L q (xi - s) dxi = (int_s^L q xi) - s (int_s^L q), by cumulative trapezoids from the tip
-    def tail(f):
-        seg = 0.5 * (f[1:] + f[:-1]) * np.diff(s)
-        return np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])
-    M = tail(q * s) - s * tail(q)
-    kappa = np.linalg.solve(Droot, np.stack([M, np.zeros_like(M)], axis=1)[..., None])[..., 0]
-    return np.array([np.trapezoid(kappa[:, k] * (L - s), s) for k in range(2)])
+    return np.einsum("nia,nij,njb->nab", R, Ds, R)
 
 
 def _tail(f: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -321,15 +325,9 @@ def static_tip_deflection(blade, line_load, n: int = 4001, twist_sign: float = 1
     if ep is None:
         raise InputError(f"geometry.file = '{blade.source or blade.turbine}': no elastic_properties")
     L = blade.length
-    D = section_bending(ep.stiffness, "condensed")
     s = np.linspace(0.0, L, n)
     x = s / L
-    Ds = np.stack([[np.interp(x, ep.stiffness_grid, D[:, a, b]) for b in range(2)] for a in range(2)]
-                  ).transpose(2, 0, 1)
-    th = twist_sign * np.radians(blade.twist(x))
-    c, sn = np.cos(th), np.sin(th)
-    R = np.stack([np.stack([c, -sn], -1), np.stack([sn, c], -1)], -2)
-    Droot = np.einsum("nia,nij,njb->nab", R, Ds, R)
+    Droot = _root_frame_bending(blade, x, twist_sign)
     if curved:
         r = np.stack([np.interp(x, blade.span_grid, blade.reference_axis[:, k]) for k in range(3)], axis=1)
         r = r - r[:1]
