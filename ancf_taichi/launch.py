@@ -9,7 +9,8 @@ times what the kernel itself takes on a 6-element model (docs/performance.md, "S
 cache, and checks the arguments), then keeps that launch context, with every argument already set, and
 runs the compiled kernel on it directly: one call into Taichi's C++ per launch. The arguments must then
 stay the same objects: numpy arrays that the caller owns and updates in place (``np.copyto``), never
-reallocates. Scalars may change between launches through :meth:`BoundLaunch.set_scalar`.
+reallocates (:func:`load_into` copies a caller's vector into such a buffer). Scalars may change between
+launches through :meth:`BoundLaunch.set_scalar`.
 
 Why numpy arrays and not Taichi ndarrays: on the CPU, Taichi's launcher overwrites the "device
 allocation" marker of an ndarray argument with the raw address during the launch, so a context reused
@@ -23,6 +24,7 @@ cost. ``tests/test_launch.py`` checks both paths give bit-identical results.
 """
 from __future__ import annotations
 
+import inspect
 import logging
 import os
 
@@ -44,6 +46,14 @@ def bound_launch_available() -> bool:
     if tuple(ti.__version__)[:2] != (1, 7):
         return False
     return ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64)
+
+
+def load_into(buffer: np.ndarray, values, what: str = "q") -> None:
+    """Copy ``values`` into a bound launch's input ``buffer`` in place (its address is in the context)."""
+    values = np.asarray(values)
+    if values.shape != buffer.shape:
+        raise ValueError(f"{what} has shape {values.shape}, expected {buffer.shape}")
+    np.copyto(buffer, values)
 
 
 class BoundLaunch:
@@ -71,9 +81,13 @@ class BoundLaunch:
         self.bound = False
         self._use = bind  # None: decided at the first launch (Taichi is initialised by then)
         self._launch = None
+        self._positions = None  # argument name -> position, on the first set_scalar
 
-    def set_scalar(self, position: int, value) -> None:
-        """Change the scalar argument at ``position`` (0-based, as in the kernel's signature)."""
+    def set_scalar(self, name: str, value) -> None:
+        """Change the scalar argument ``name`` (as in the kernel's signature) for the next launches."""
+        if self._positions is None:
+            self._positions = {p: i for i, p in enumerate(inspect.signature(self.kernel).parameters)}
+        position = self._positions[name]
         self.args[position] = value
         if self.bound:
             i, setter = self._scalars[position]

@@ -37,7 +37,7 @@ import numpy as np
 import taichi as ti
 
 from ..errors import InputError, check_int, check_positive
-from ..launch import BoundLaunch
+from ..launch import BoundLaunch, load_into
 from .quadrature import SIDES, gauss_1d
 from .shape import shape_functions
 
@@ -339,19 +339,13 @@ class BondedJunctions:
 
     def element_forces(self, q_full: np.ndarray):
         """((n_j, 72) element gradients, (n_j,) element energies) at the full coordinates."""
-        self._load_q(q_full)
+        load_into(self._q, q_full)
         self._force_launch()
         return self._fe.copy(), self._We.copy()
 
-    def _load_q(self, q_full: np.ndarray) -> None:
-        q_full = np.asarray(q_full)
-        if q_full.shape != (self.n_dofs,):
-            raise ValueError(f"q has shape {q_full.shape}, expected ({self.n_dofs},)")
-        np.copyto(self._q, q_full)
-
     def gradient(self, q_full: np.ndarray) -> np.ndarray:
         """(n_dofs,) dU_junction/dq_full (assembled in element order: reproducible)."""
-        self._load_q(q_full)
+        load_into(self._q, q_full)
         self._force_launch()
         self._energy_q = np.array(q_full, dtype=np.float64)
         self._energy = float(self._We.sum())
@@ -366,14 +360,14 @@ class BondedJunctions:
 
     def element_tangents(self, q_full: np.ndarray, rel_step: float | None = None) -> np.ndarray:
         """(n_j, 72, 72) d2U_j/dq_j^2 by central differences of the element gradient (not symmetrised)."""
-        self._load_q(q_full)
+        load_into(self._q, q_full)
         rel = float(np.finfo(np.float64).eps ** (1.0 / 3.0)) if rel_step is None else float(rel_step)
         if self._tangent_launch is None:
             self._Ke = np.zeros((self.n_elem, N_COORD, N_COORD))
             self._tangent_launch = BoundLaunch(junction_tangent_kernel, self._q, self.dofs, self.tab,
                                                self.tsel, self.ref, self.k, self.hpos, rel, self._Ke,
                                                self.serial)
-        self._tangent_launch.set_scalar(7, rel)
+        self._tangent_launch.set_scalar("rel", rel)
         self._tangent_launch()
         return self._Ke.copy()
 

@@ -44,7 +44,7 @@ import numpy as np
 import taichi as ti
 
 from ..errors import InputError, check_choice, check_int
-from ..launch import BoundLaunch, bound_launch_available
+from ..launch import BoundLaunch, bound_launch_available, load_into
 from .constitutive import ShellSection, covariant_stiffness, section_of_material
 from .quadrature import element_tables, shape_tables
 
@@ -531,12 +531,6 @@ class ThinPlateKernels:
             self.compile_times[name] = time.perf_counter() - t0  # compile (or cache load) + first run
         return out
 
-    def _load_q(self, q_full: np.ndarray) -> None:
-        q_full = np.asarray(q_full)
-        if q_full.shape != (self.n_dofs,):
-            raise ValueError(f"q has shape {q_full.shape}, expected ({self.n_dofs},)")
-        np.copyto(self._q, q_full)
-
     def launch_force(self, q: np.ndarray, force: np.ndarray, We: np.ndarray) -> None:
         """One ordinary force-kernel launch on the caller's arrays q, force (n_dofs,) and We (n_elem,) of
         the Taichi float type (force zeroed for atomic assembly). The model uses the bound launch of
@@ -553,7 +547,7 @@ class ThinPlateKernels:
         The force kernel sums the strain energy as well; a following ``strain_energy`` at the same q (the
         integrators' energy balance after each step) returns it without another pass over the elements.
         """
-        self._load_q(q_full)
+        load_into(self._q, q_full)
         if self.assembly == "atomic":
             self._force.fill(0.0)
         self._timed("force", self._force_launch)
@@ -580,24 +574,28 @@ class ThinPlateKernels:
         central = 1 if scheme == "central" else 0
         if rel_step is None:
             rel_step = self.eps_machine ** (1.0 / 3.0 if central else 0.5)
-        self._load_q(q_full)
-        if self._tangent_launch is None:
-            self._interp = self._array(np.zeros((self.n_elem, self.n_gp, 15)), self.np_float, (15,))
-            self._Ke = np.zeros((self.n_elem, N_COORD, N_COORD), dtype=self.np_float)
-            self._tangent_launch = BoundLaunch(
-                tangent_columns, self._q, self._q0, self._conn, self._size, self._tab, self._geo,
-                self._stiff, self._interp, self._fe, self._Ke, float(rel_step), central, self.n_gp,
-                self.unroll, bind=self.host_arrays)
-            self._base_launch = self._force_launch
-            if self.assembly == "atomic":  # the element blocks come from the gather kernel
-                self._base_launch = BoundLaunch(
-                    force_gather, self._q, self._q0, self._conn, self._size, self._tab, self._geo,
-                    self._stiff, self._node_ptr, self._node_slot, self._fe, np.zeros_like(self._force),
-                    np.zeros_like(self._We), self.n_gp, self.unroll, bind=self.host_arrays)
-        self._tangent_launch.set_scalar(10, float(rel_step))
-        self._tangent_launch.set_scalar(11, central)
+        load_into(self._q, q_full)
+        self._make_tangent_launches()
+        self._tangent_launch.set_scalar("rel", float(rel_step))
+        self._tangent_launch.set_scalar("central", central)
         self._timed("tangent", self._run_tangent, central)
         return self._Ke.astype(np.float64)  # a copy: the buffer is the next launch's output
+
+    def _make_tangent_launches(self) -> None:
+        """The tangent's work arrays and launches, on the first tangent."""
+        if self._tangent_launch is not None:
+            return
+        self._interp = self._array(np.zeros((self.n_elem, self.n_gp, 15)), self.np_float, (15,))
+        self._Ke = np.zeros((self.n_elem, N_COORD, N_COORD), dtype=self.np_float)
+        self._tangent_launch = BoundLaunch(
+            tangent_columns, self._q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff,
+            self._interp, self._fe, self._Ke, 0.0, 0, self.n_gp, self.unroll, bind=self.host_arrays)
+        self._base_launch = self._force_launch
+        if self.assembly == "atomic":  # the element blocks come from the gather kernel
+            self._base_launch = BoundLaunch(
+                force_gather, self._q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff,
+                self._node_ptr, self._node_slot, self._fe, np.zeros_like(self._force), np.zeros_like(self._We),
+                self.n_gp, self.unroll, bind=self.host_arrays)
 
     def _run_tangent(self, central: int) -> None:
         if not central:  # the unperturbed element forces into self._fe (from self._q, as the tangent)
@@ -606,8 +604,7 @@ class ThinPlateKernels:
 
     def launch_tangent(self, q: np.ndarray, Ke: np.ndarray, rel_step: float, central: int) -> None:
         """One ordinary tangent-kernel launch into the caller's Ke (n_elem, 36, 36) (benchmarks)."""
-        if self._tangent_launch is None:
-            self.element_tangents(q, "central" if central else "forward", rel_step)
+        self._make_tangent_launches()  # the interpolant work array
         if not central:
             force_gather(q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff, self._node_ptr,
                          self._node_slot, self._fe, np.empty(self.n_dofs, dtype=self.np_float),
