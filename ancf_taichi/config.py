@@ -119,6 +119,7 @@ class GeometryConfig:
     te_min_width: float = 0.002  # chords: sharp TEs are opened to a panel this wide
     min_gap: float = 0.004  # nd arc: nearly coincident region boundaries are spread to this
     min_width_ratio: float = 0.7  # each region keeps this fraction of its mean width along the span
+    min_width_thickness: float = 0.0  # > 0: no region or TE panel narrower than this times the thickest laminate
     thickness_at: str = "mean"  # layer thickness averaged over the element's span, or at its "centre"
     te_panel_layers: str = "suction"  # a flatback TE panel: the suction-side TE stack, or the TE-to-TE "skins"
     laminate_curvature: bool = True  # plies' area scaled by (1 + kappa z) (materials/windio_layup.py)
@@ -197,7 +198,8 @@ class GeometryConfig:
         return WindioMeshOptions(sections=self.sections, elements_around=self.elements_around,
                                  element_size=self.element_size, elements_per_web=self.elements_per_web,
                                  webs=self.webs, te_min_width=self.te_min_width, min_gap=self.min_gap,
-                                 min_width_ratio=self.min_width_ratio, thickness_at=self.thickness_at,
+                                 min_width_ratio=self.min_width_ratio,
+                                 min_width_thickness=self.min_width_thickness, thickness_at=self.thickness_at,
                                  te_panel_layers=self.te_panel_layers)
 
     def _check_windio(self) -> None:

@@ -122,3 +122,30 @@ def test_config_keys_are_solver_config_fields():
     s = DuffingChain(1, k1=1.0, k3=1.0, f=1.0)
     r = solve_static(s, **{k: getattr(cfg, k) for k in CONFIG_KEYS})
     assert r.converged and r.steps >= 3
+
+
+def test_equilibrium_is_accepted_at_the_rounding_level_of_a_stiff_far_system():
+    """Stiff springs (1e9 N/m) whose coordinates sit 1e4 m from the origin: one ulp of q (1.8e-12 m)
+    changes the spring force by about 2e-3 N against a 1 N load, so the relative tolerance 1e-8 asks for
+    less than double precision resolves. Newton must stop at the rounding level (solvers/system.py,
+    force_rounding) with the analytic displacement K^-1 f, not fail at a small load factor."""
+    from ancf_taichi.solvers.system import force_rounding
+
+    M, K = chain_matrices(6, k=1.0e9)
+    f = np.ones(6)
+    s = LinearSystem(M, K, f, q0=np.full(6, 1.0e4))
+    rho = force_rounding(s, s.q0)
+    assert 1e-4 < rho < 1e-1  # K ulp(1e4) sqrt(n), the scale that breaks the relative test
+    r = solve_static(s, load_steps=4, tolerance=1e-8)
+    assert r.converged, r.reason
+    u = r.path[-1][1] - s.q0
+    u_exact = np.linalg.solve(K.toarray(), f)
+    assert np.allclose(u, u_exact, rtol=1e-2, atol=0.0)
+    assert r.rounding_level > 1e-8  # reported: the floor decided here
+
+
+def test_rounding_level_of_an_ordinary_system_leaves_the_relative_test_alone():
+    M, K = chain_matrices(6, k=3.0e3)
+    s = LinearSystem(M, K, np.ones(6))
+    r = solve_static(s, load_steps=2, tolerance=1e-10)
+    assert r.converged and r.rounding_level < 1e-14

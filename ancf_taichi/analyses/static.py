@@ -131,7 +131,8 @@ def run_static(case, model=None) -> dict:
         "solver_stats": {} if result is None else {
             "steps": result.steps, "rejected_steps": result.rejected_steps,
             "iterations": result.iterations, "tangent_evaluations": result.tangent_evaluations,
-            "factorisations": result.factorisations, "reason": result.reason},
+            "factorisations": result.factorisations, "reason": result.reason,
+            "rounding_level": result.rounding_level},
         "model_stats": dict(model.stats),
         "timings": timings,
         **({"composite": composite} if composite is not None else {}),

@@ -58,6 +58,9 @@ log = logging.getLogger(__name__)
 EDGE_TIE_COMPONENTS = (0, 1, 2, 6, 7, 8)  # r, r_y: the junction edge runs along the span
 FD_STEP = 1e-5  # in s, for r_y
 MIN_WIDTH_RATIO = 0.7  # smallest interval width along the span, relative to its mean (Keypoints)
+#: smallest region (and TE panel) width over the station's thickest skin laminate (Keypoints); 0: off,
+#: the default: at 1.0 the widened TE panel drops the pressure-side TE reinforcement there (docs/windio.md)
+MIN_WIDTH_THICKNESS = 0.0
 PART_IDS = {"skin": 0, "te_panel": 1}  # webs: 2, 3, ... in the file's order
 
 
@@ -73,6 +76,7 @@ class WindioMeshOptions:
     te_min_width: float = 0.002  # chord fractions
     min_gap: float = 0.004  # nd arc
     min_width_ratio: float = MIN_WIDTH_RATIO  # smallest interval width along the span / its mean
+    min_width_thickness: float = MIN_WIDTH_THICKNESS  # smallest width / the thickest skin laminate there
     thickness_at: str = "mean"  # or "centre": layer thickness averaged over the element span / at its centre
     te_panel_layers: str = "suction"  # or "skins": a flatback TE panel's stack (materials/windio_layup.py)
 
@@ -83,6 +87,7 @@ class WindioMeshOptions:
         check_range("geometry.te_min_width", self.te_min_width, 0.0, 0.2, lo_open=True)
         check_range("geometry.min_gap", self.min_gap, 0.0, 0.05, lo_open=True)
         check_range("geometry.min_width_ratio", self.min_width_ratio, 0.0, 0.9)
+        check_range("geometry.min_width_thickness", self.min_width_thickness, 0.0, 10.0)
         if self.element_size is not None:
             check_range("geometry.element_size", self.element_size, 0.0, 1e3, lo_open=True)
         if self.thickness_at not in ("centre", "mean"):
@@ -206,6 +211,16 @@ class Keypoints:
         self.names = names
         self._arc = {ly: (a if a is not None else (lambda s: 0.0), b if b is not None else (lambda s: 1.0))
                      for ly, (a, b) in self.layer_arcs.items()}
+        # the thickest skin laminate along the span (the stack sum at the worst nd of a station), on a grid:
+        # no region and no TE panel is narrower than min_width_thickness times it. A strip narrower than
+        # its laminate is thick is outside plate theory, and its stiffness across the strip (~ E t^3 / w^3)
+        # sets the largest eigenvalue of K: a 5 mm TE panel under 0.1 m of laminate gave 1e14 N/m, a
+        # rounding level of 1e-6 |Q_e| in the elastic force and a stiffness ratio that stalled HHT's Newton
+        # at loose tolerances (docs/windio.md, "Narrow strips"). Off by default: widening the sharp TE's
+        # panel to the laminate's thickness replaces the pressure-side TE reinforcement there.
+        self.t_grid = np.linspace(0.0, 1.0, 101 if opt.min_width_thickness > 0.0 else 2)
+        self.t_max = np.array([self._thickest(bd, s) if opt.min_width_thickness > 0.0 else 0.0
+                               for s in self.t_grid])
         # the smallest width of each interval: min_gap, and MIN_WIDTH_RATIO of its mean width along the
         # span (a region that vanishes at the root or tip would otherwise become a sliver whose Hermite
         # edge cannot share r_x with its wide neighbour; such regions have no thickness there)
@@ -225,16 +240,38 @@ class Keypoints:
         self.offsets = np.concatenate([[0], np.cumsum(n)])  # column of each keypoint (increasing nd)
         self.mean_widths = mean
 
+    def _thickest(self, bd, s: float, samples: int = 64) -> float:
+        """The thickest skin stack (m) at s: the sum of the covering skin layers' thicknesses, largest over
+        nd."""
+        layers = {ly.name: ly for ly in bd.layers if ly.web is None}
+        best = 0.0
+        for nd in (np.arange(samples) + 0.5) / samples:
+            best = max(best, sum(float(layers[name].thickness(s)) for name in self.layers_at(s, nd)))
+        return best
+
+    def thickest(self, s: float) -> float:
+        """The thickest skin laminate at s (m), interpolated on the keypoints' span grid."""
+        return float(np.interp(s, self.t_grid, self.t_max))
+
+    def te_width(self, s: float) -> float:
+        """Width of the TE panel where the TE is cut (chords): ``te_min_width``, or the thickest laminate
+        times ``min_width_thickness`` where that is wider."""
+        return max(self.opt.te_min_width,
+                   self.opt.min_width_thickness * self.thickest(s) / float(self.surface.chord(s)))
+
     def sorted_keypoints(self, s: float) -> tuple[np.ndarray, np.ndarray]:
         """(nd (m,), ids (m,)) the keypoints at s in increasing nd, TE corners first and last (ids -1, -2),
-        spread to at least min_gap."""
-        delta = self.surface.te_cut(s, self.opt.te_min_width)
+        spread to at least min_gap, min_width_ratio of the mean width and min_width_thickness laminates."""
+        delta = self.surface.te_cut(s, self.te_width(s))
         raw = np.array([float(f(s)) for f in self.funcs])
         raw = np.clip(raw, delta, 1.0 - delta)
         order = np.argsort(raw, kind="stable")
         nd = np.concatenate([[delta], raw[order], [1.0 - delta]])
         ids = np.concatenate([[-1], order, [-2]])
         gap = np.full(nd.size - 1, self.opt.min_gap) if self.min_width is None else self.min_width.copy()
+        if self.opt.min_width_thickness > 0.0:
+            scale = self.surface.curve(s).arc_length * float(self.surface.chord(s))  # m per unit nd
+            gap = np.maximum(gap, self.opt.min_width_thickness * self.thickest(s) / scale)
         if gap.sum() > 0.9 * (nd[-1] - nd[0]):
             gap *= 0.9 * (nd[-1] - nd[0]) / gap.sum()
         for _ in range(500):
@@ -527,5 +564,5 @@ def section_deviation(mesh: Mesh, bd) -> list[dict]:
         a, b, w = surface.blend.weights(float(surface.blend.rthick(s)))
         out.append({"airfoil": af.name, "s": s, "max": float(d.max()), "rms": float(np.sqrt(np.mean(d**2))),
                     "blend": [surface.blend.airfoils[a].name, surface.blend.airfoils[b].name, w],
-                    "te_cut_nd": surface.te_cut(s, kp.opt.te_min_width)})
+                    "te_cut_nd": surface.te_cut(s, kp.te_width(s))})
     return out

@@ -90,7 +90,7 @@ def element_laminates(mesh, bd, thickness_at: str = "mean") -> list[Laminate]:
             reference, where = "mid", f"web {web!r}"
         else:
             if p == 1:
-                delta = kp.surface.te_cut(s, kp.opt.te_min_width)
+                delta = kp.surface.te_cut(s, kp.te_width(s))
                 # cut into the skin, the panel replaces the strips [0, delta] and [1 - delta, 1]
                 if delta > 0.0 or kp.opt.te_panel_layers == "suction":
                     nd = max(0.5 * delta, TE_PANEL_ND)

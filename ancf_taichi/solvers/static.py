@@ -24,7 +24,14 @@ Three ways to get there:
   first arc length is the predictor length of the first nominal load increment, later ones adapt to
   5 iterations per step (factor in [0.5, 2], at most twice the first).
 
-Convergence: ``|Q_k + lam Q_e| <= tolerance * max(|Q_k|, |lam Q_e|, 1e-2 |Q_e|)`` (Euclidean norms).
+Convergence: ``|Q_k + lam Q_e| <= tolerance * max(|Q_k|, |lam Q_e|, 1e-2 |Q_e|)`` (Euclidean norms), or
+``|Q_k + lam Q_e| <= ROUNDING_FACTOR * rho`` where ``rho`` is the rounding level of the elastic force at
+the start (:func:`~ancf_taichi.solvers.system.force_rounding`: the force change for a one-ulp move of
+every coordinate). The second test matters only where the tolerance asks for less than double precision
+can give: stiff, narrow elements far from the origin (a windIO blade's trailing-edge panel 5 mm wide
+under 0.1 m of laminate, 100 m from the root, has a rounding level near 1e-6 |Q_e|, so that at small
+load factors ``1e-2 |Q_e| * 1e-6`` was out of reach and Newton "failed" at a residual that was pure
+rounding). On the NACA blades and plates the level is below 1e-12 |Q_e| and the test never decides.
 The current stiffness parameter (Bergan) is ``S_p = k(q) / k(q0)`` with ``k = t.Q_e / t.t`` and
 ``t = K^-1 Q_e``: 1 at the start, above 1 for stiffening, 0 at a limit point.
 """
@@ -38,7 +45,7 @@ import numpy as np
 
 from ..errors import InputError, SolverError, check_int, check_positive
 from .linalg import SPDFactor
-from .system import check_system
+from .system import check_system, force_rounding
 
 log = logging.getLogger(__name__)
 
@@ -54,6 +61,8 @@ PREDICTOR_GROWTH = 3.0
 #: branch (on the stable branch below a limit point the ratio stays below 2 and falls to 1 as the
 #: increment is cut)
 JUMP_RATIO = 1.5
+#: equilibrium is accepted at this multiple of the elastic force's rounding level (solvers/system.py)
+ROUNDING_FACTOR = 10.0
 
 
 @dataclass
@@ -76,6 +85,8 @@ class StaticResult:
     steps: int = 0
     rejected_steps: int = 0
     residuals: list = field(default_factory=list)
+    #: rounding level of Q_k at the start over |Q_e| (the residual floor of double precision)
+    rounding_level: float = 0.0
     stable: list = field(default_factory=list)
     stiffness_parameter: list = field(default_factory=list)
 
@@ -190,6 +201,7 @@ class _Static:
         self.on_step = on_step
         self.res = StaticResult()
         self.k_ref = None
+        self.floor = 0.0
 
     # --- evaluations ------------------------------------------------------------------------------
     def factor(self, q):
@@ -208,7 +220,8 @@ class _Static:
         qk, qe = self.forces(q)
         r = qk + lam * qe
         rn = float(np.linalg.norm(r))
-        scale = max(float(np.linalg.norm(qk)), abs(lam) * float(np.linalg.norm(qe)), 1e-2 * self.f_ref)
+        scale = max(float(np.linalg.norm(qk)), abs(lam) * float(np.linalg.norm(qe)), 1e-2 * self.f_ref,
+                    self.floor / self.tol)
         return r, qe, rn, rn / scale
 
     def stiffness_parameter(self, F, qe):
@@ -242,6 +255,12 @@ class _Static:
     def start(self, q):
         _, qe = self.forces(q)
         self.f_ref = float(np.linalg.norm(qe))
+        rho = force_rounding(self.s, q)
+        self.floor = ROUNDING_FACTOR * rho
+        self.res.rounding_level = rho / self.f_ref if self.f_ref > 0.0 else 0.0
+        if self.floor > self.tol * 1e-2 * self.f_ref:
+            log.info("static: the elastic force's rounding level is %.2e |Q_e|; equilibrium is accepted at "
+                     "%g times it where the tolerance asks for less", self.res.rounding_level, ROUNDING_FACTOR)
         return qe
 
     # --- linear -------------------------------------------------------------------------------------

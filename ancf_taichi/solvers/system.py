@@ -89,6 +89,33 @@ def finite_difference_stiffness(
     return sp.csr_matrix(K)
 
 
+#: random sign patterns averaged by :func:`force_rounding`
+ROUNDING_SAMPLES = 2
+
+
+def force_rounding(system, q: np.ndarray, *, samples: int = ROUNDING_SAMPLES, seed: int = 0) -> float:
+    """Rounding level of the elastic force at ``q`` (N): the largest change of ``Q_k`` when every
+    coordinate moves by one unit in the last place (``np.spacing``), with random signs.
+
+    Double precision cannot resolve a residual much below this: the coordinates of the nearest
+    representable states differ by about one ulp, and the force of a stiff element is the difference of
+    large terms (K |q| against K |u|: a blade tip 100 m from the root, stored to 1.4e-14 m, in an element
+    of membrane stiffness 1e14 N/m changes its force by about 1 N per ulp). Where it exceeds the
+    solvers' relative tolerance times the load, equilibrium is "converged" at this level instead (solvers/
+    static.py). Costs ``samples + 1`` force calls.
+    """
+    q = np.asarray(q, dtype=float)
+    f0 = np.asarray(system.elastic_force(q), dtype=float)
+    rng = np.random.default_rng(seed)
+    ulp = np.spacing(np.abs(q))
+    level = 0.0
+    for _ in range(max(1, int(samples))):
+        signs = rng.choice((-1.0, 1.0), size=q.size)
+        df = np.asarray(system.elastic_force(q + signs * ulp), dtype=float) - f0
+        level = max(level, float(np.linalg.norm(df)))
+    return level
+
+
 def rayleigh_damping(system, a_mass: float, b_stiffness: float):
     """``C = a_R M + b_R K(q0)`` as a sparse matrix, or ``None`` when both coefficients are zero."""
     a_mass = float(a_mass)
