@@ -164,6 +164,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--shell-sections", type=int, metavar="N",
                    help="blades: span sections of the surface the shells are sampled from (default: "
                    "the case's)")
+    p.add_argument("--spacing", choices=["parametric", "arc"], default=None,
+                   help="where the shell nodes sit on each ANCF element: equal steps of the element "
+                   "coordinates (default) or equal arc length around the section (not on windIO "
+                   "blades, which get a shell mesh of the windIO surface)")
+    p.add_argument("--span-subdivisions", type=int, metavar="M",
+                   help="windIO blades: shell elements per ANCF span row (default: --subdivisions, "
+                   "which is then the count per ANCF element around the section)")
+    p.add_argument("--offset", choices=["laminate", "fitted", "mid"], default=None,
+                   help="composite decks: the laminate where the ANCF model has it ('laminate'; windIO: "
+                   "inward of the outer mould line), that except where it cannot fit inward of a tightly "
+                   "curved surface ('fitted', default on windIO blades) or centred on the meshed surface "
+                   "(OFFSET=0, 'mid', diagnosis only)")
     p.add_argument("--levels", default="0.1,0.2", metavar="L1,L2",
                    help="load factors of the nonlinear static comparison (default 0.1,0.2)")
     p.add_argument("--analyses", default=",".join(("linear", "nonlinear", "modes", "dynamic")),
@@ -274,7 +286,8 @@ def main(argv=None) -> int:
                 shell_sections=args.shell_sections, levels=_parse_floats("--levels", args.levels),
                 analyses=names,
                 t_end=args.t_end, dt=args.dt, dynamic_level=args.dynamic_level, threads=args.threads,
-                executable=args.ccx,
+                executable=args.ccx, spacing=args.spacing, offset=args.offset,
+                span_subdivisions=args.span_subdivisions,
                 run_ccx=not args.decks_only)
             summary = run_crosscheck(case, opts, progress=not args.quiet)
             print(format_crosscheck(summary))

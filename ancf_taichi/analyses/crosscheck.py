@@ -69,6 +69,18 @@ class CrosscheckOptions:
     run_ccx : False writes the decks only
     ancf_tolerance : residual tolerance of the ANCF nonlinear static runs (default
         max(solver.tolerance, 1e-6))
+    spacing : where the shell nodes sit on each ANCF element: "parametric" (equal steps of the element
+        coordinates) or "arc" (equal arc length around the section, :func:`ancf_taichi.io.calculix.
+        sample_grid`); None (default): "parametric" (windIO meshes have a shell mesh of their own)
+    span_subdivisions : windIO blades: shell elements per ANCF span row (default: subdivisions);
+        ``subdivisions`` is then the count per ANCF element around the section
+        (:func:`ancf_taichi.io.calculix_windio.windio_shell_mesh`)
+    offset : where the laminate lies relative to the meshed surface: "laminate" (as the ANCF laminate
+        about its reference surface, OFFSET = 0.5 - z_ref / h), "fitted" (that, except where the
+        laminate cannot fit inward of a tightly curved convex surface:
+        :func:`ancf_taichi.io.calculix.fitted_offsets`) or "mid" (OFFSET = 0, the laminate centred on
+        the meshed surface: a different model, for diagnosis only); None (default): "fitted" on windIO
+        blades, "laminate" otherwise
     """
 
     subdivisions: int = 2
@@ -86,6 +98,9 @@ class CrosscheckOptions:
     executable: str | None = None
     run_ccx: bool = True
     ancf_tolerance: float | None = None
+    spacing: str | None = None
+    offset: str | None = None
+    span_subdivisions: int | None = None
 
     def __post_init__(self):
         check_int("crosscheck.subdivisions", self.subdivisions, 1, 32)
@@ -109,6 +124,12 @@ class CrosscheckOptions:
             if getattr(self, name) is not None:
                 check_positive(f"crosscheck.{name}", getattr(self, name))
         check_int("crosscheck.threads", self.threads, 1, 1024)
+        if self.span_subdivisions is not None:
+            check_int("crosscheck.span_subdivisions", self.span_subdivisions, 1, 64)
+        if self.spacing is not None:
+            check_choice("crosscheck.spacing", self.spacing, ("parametric", "arc"))
+        if self.offset is not None:
+            check_choice("crosscheck.offset", self.offset, ("laminate", "fitted", "mid"))
 
 
 # -- helpers ----------------------------------------------------------------------------------------------
@@ -201,13 +222,31 @@ def write_decks(case, options: CrosscheckOptions, folder) -> tuple:
     if g.kind == "blade" and options.shell_sections is not None:
         g = dataclasses.replace(g, sections=int(options.shell_sections))
     src = build_mesh(g)
-    smesh = cx.shell_mesh(src, options.subdivisions, options.element, junction=deck_junction(case, options))
+    if src.kind == "windio":
+        from ..io.calculix_windio import windio_shell_mesh
+
+        unsupported = [what for what, bad in (
+            ("crosscheck.junction = \"hinge\"", deck_junction(case, options) == "hinge"),
+            ("crosscheck.spacing", options.spacing is not None), ("loads.aero", case.loads.aero is not None),
+            ("loads.edge", bool(case.loads.edge))) if bad]
+        if unsupported:
+            raise InputError(f"crosscheck of a windIO blade: {', '.join(unsupported)} not supported (the "
+                             "CalculiX mesh is the windIO surface, merged junctions; gravity and point loads)")
+        smesh = windio_shell_mesh(src, options.subdivisions, options.span_subdivisions or options.subdivisions,
+                                  options.element)
+    else:
+        if options.span_subdivisions is not None:
+            raise InputError("crosscheck.span_subdivisions applies to windIO blades only; use "
+                             "crosscheck.subdivisions")
+        smesh = cx.shell_mesh(src, options.subdivisions, options.element, junction=deck_junction(case, options),
+                              spacing=options.spacing or "parametric")
     composite = {}
     if case.is_composite:  # laminated skins: composite sections, one orientation per element and angle
         from ..materials.skin import LaminatedSkin
 
         skin = LaminatedSkin.from_case(case, src)
-        composite = {"laminates": skin.laminates, "ref_dirs": skin.data["ref_dir"]}
+        composite = {"laminates": skin.laminates, "ref_dirs": skin.data["ref_dir"],
+                     "offset": options.offset or ("fitted" if src.kind == "windio" else "laminate")}
         smesh.info["areal_density"] = skin.data["areal_density"][smesh.source_element]
     loads = cx.shell_loads(case, src, smesh)
     s = case.solver

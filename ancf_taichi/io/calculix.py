@@ -94,6 +94,7 @@ class ShellModel:
     grid : (n_anc_elem, S + 1, S + 1) int  node of every sample point (-1: unused centre point)
     hinges : (n_h, 2) int                pairs of coincident nodes with equal translations (junction
                                          "hinge"), held nodes left out
+    x_grid : (n_anc_elem, S + 1, S + 1)  local x / a of every sample point (:func:`sample_grid`)
     info : dict                          tolerance, merged point count, ANCF mesh kind, ...
     """
 
@@ -110,6 +111,7 @@ class ShellModel:
     grid: np.ndarray
     hinges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
     info: dict = field(default_factory=dict)
+    x_grid: np.ndarray | None = None
 
     @property
     def n_nodes(self) -> int:
@@ -213,8 +215,10 @@ def _edge_paths(S: int):
     ]
 
 
-def _grid_gradients(mesh, S: int):
-    """(n_elem, S + 1, S + 1, 3) r_x and r_y of the reference surface on the sample grid [j, i]."""
+def _grid_gradients(mesh, S: int, x_grid=None):
+    """(n_elem, S + 1, S + 1, 3) r_x and r_y of the reference surface on the sample grid [j, i]
+    (``x_grid`` (n_elem, S + 1, S + 1): the local x of each grid point as a fraction of a; default
+    uniform)."""
     from ..element.shape import shape_functions
 
     t = np.linspace(0.0, 1.0, S + 1)
@@ -224,14 +228,63 @@ def _grid_gradients(mesh, S: int):
     for e in range(mesh.n_elements):
         a, b = mesh.size[e]
         ec = e0[e].reshape(12, 3)
-        rx.append(shape_functions(xi * a, eta * b, a, b, 1, 0) @ ec)
-        ry.append(shape_functions(xi * a, eta * b, a, b, 0, 1) @ ec)
+        xe = xi if x_grid is None else x_grid[e].reshape(-1)
+        rx.append(shape_functions(xe * a, eta * b, a, b, 1, 0) @ ec)
+        ry.append(shape_functions(xe * a, eta * b, a, b, 0, 1) @ ec)
     sh = (mesh.n_elements, S + 1, S + 1, 3)
     return np.asarray(rx).reshape(sh), np.asarray(ry).reshape(sh)
 
 
+#: points per element edge on which the arc length of a grid row is integrated (spacing = "arc")
+ARC_SAMPLES = 64
+
+
+def sample_grid(mesh, S: int, spacing: str = "parametric"):
+    """The reference surface on an (S + 1) x (S + 1) grid per ANCF element.
+
+    ``spacing = "parametric"``: equal steps of the element coordinates x and y (the VTK sampling);
+    ``"arc"``: equal steps of y, and along each grid row (fixed y) equal steps of *arc length* in x.
+    The ANCF parametrisation need not be uniform in arc length: on windIO meshes every column keeps one
+    element coordinate X along the whole span and r_x is C1 across columns, so a narrow strip's row
+    curve r(x) runs fast at one end and slow at the other (mid-side samples at 0.3 / 0.7 of the edge),
+    and 8-node shells sampled at equal x come out too distorted for CalculiX's expansion into bricks
+    ("nonpositive jacobian"). Arc spacing keeps the same surface and the same points on every shared
+    edge (the edges x = 0, a keep their y samples; the edges y = 0, b are one cubic curve shared by both
+    elements), so the shell mesh stays conforming.
+
+    Returns
+    -------
+    points : (n_elem (S + 1)^2, 3), x fastest
+    x_grid : (n_elem, S + 1, S + 1) local x / a of each grid point [e, j, i]
+    """
+    from ..element.shape import shape_functions
+
+    spacing = check_choice("crosscheck.spacing", spacing, ("parametric", "arc"))
+    t = np.linspace(0.0, 1.0, S + 1)
+    n_el = mesh.n_elements
+    x_grid = np.broadcast_to(t[None, None, :], (n_el, S + 1, S + 1)).copy()
+    e0 = mesh.element_coordinates()
+    if spacing == "arc":
+        u = np.linspace(0.0, 1.0, ARC_SAMPLES + 1)
+        uu, tt = (v.reshape(-1) for v in np.meshgrid(u, t, indexing="xy"))  # rows of fixed y
+        for e in range(n_el):
+            a, b = mesh.size[e]
+            r = (shape_functions(uu * a, tt * b, a, b) @ e0[e].reshape(12, 3)).reshape(S + 1, ARC_SAMPLES + 1, 3)
+            seg = np.linalg.norm(np.diff(r, axis=1), axis=2)
+            arc = np.concatenate([np.zeros((S + 1, 1)), np.cumsum(seg, axis=1)], axis=1)
+            for j in range(S + 1):
+                x_grid[e, j] = np.interp(t * arc[j, -1], arc[j], u)
+            x_grid[e, :, 0], x_grid[e, :, -1] = 0.0, 1.0
+    eta = np.repeat(t, S + 1)
+    pts = []
+    for e in range(n_el):
+        a, b = mesh.size[e]
+        pts.append(shape_functions(x_grid[e].reshape(-1) * a, eta * b, a, b) @ e0[e].reshape(12, 3))
+    return np.concatenate(pts), x_grid
+
+
 def shell_mesh(mesh, subdivisions: int = 4, element: str = "S8R", tolerance: float | None = None,
-               collar: float = COLLAR_WIDTH, junction: str = "merge") -> ShellModel:
+               collar: float = COLLAR_WIDTH, junction: str = "merge", spacing: str = "parametric") -> ShellModel:
     """Shell mesh of the reference surface of an ANCF ``mesh`` (blade or plate), finer by ``subdivisions``.
 
     Parameters
@@ -250,19 +303,20 @@ def shell_mesh(mesh, subdivisions: int = 4, element: str = "S8R", tolerance: flo
         r_x free, a hinge) become one node ("merge"; CalculiX then makes the sharp edge a knot, a rigid
         joint) or two coincident nodes whose translations are made equal by ``*EQUATION`` ("hinge",
         ``ShellModel.hinges``).
+    spacing : "parametric" or "arc"
+        Where the shell nodes sit on each ANCF element (:func:`sample_grid`): equal steps of the element
+        coordinates, or equal arc length along x (needed on windIO meshes).
 
     Returns
     -------
     ShellModel
     """
-    from .vtk import sample_surface
-
     s = check_int("crosscheck.subdivisions", subdivisions, 1, 32)
     element = check_choice("crosscheck.element", element, ELEMENT_TYPES)
     collar = check_positive("crosscheck.collar", collar)
     quadratic = element == "S8R"
     S = 2 * s if quadratic else s
-    pts = sample_surface(mesh, None, S)[0]  # (n_elem (S+1)^2, 3), x fastest
+    pts, x_grid = sample_grid(mesh, S, spacing)  # (n_elem (S+1)^2, 3), x fastest
     n_el, n_g = mesh.n_elements, (S + 1) ** 2
     extent = float(np.ptp(pts, axis=0).max())
     tol = 1e-7 * extent if tolerance is None else check_positive("crosscheck.tolerance", tolerance)
@@ -307,7 +361,7 @@ def shell_mesh(mesh, subdivisions: int = 4, element: str = "S8R", tolerance: flo
 
     # 3. root: sample points on element edges whose two ANCF end nodes are clamped; collar beyond them
     clamped = set(np.asarray(mesh.clamped, dtype=np.int64).tolist())
-    rx, ry = _grid_gradients(mesh, S) if clamped else (None, None)
+    rx, ry = _grid_gradients(mesh, S, x_grid) if clamped else (None, None)
     extra_pts: list = []  # collar points (index len(pts) + k)
     root_pts, collar_el = set(), []
     seg = 2 if quadratic else 1
@@ -381,10 +435,10 @@ def shell_mesh(mesh, subdivisions: int = 4, element: str = "S8R", tolerance: flo
     info = {"tolerance": tol, "merged_points": int(len(pts) - len(np.unique(rep))),
             "coincident_unmerged_pairs": int(n_rejected), "ancf_kind": mesh.kind,
             "ancf_elements": int(n_el), "collar_width_fraction": collar, "grid_per_edge": S,
-            "junction": junction}
+            "junction": junction, "spacing": spacing}
     return ShellModel(nodes=nodes, elements=elements, element_type=element, source_element=np.asarray(source),
                       collar_elements=collar_el, root=root, held=held, points=points, point_offset=offset,
-                      subdivisions=s, grid=grid, hinges=hinges, info=info)
+                      subdivisions=s, grid=grid, hinges=hinges, info=info, x_grid=x_grid)
 
 
 # -- loads ------------------------------------------------------------------------------------------------
@@ -422,6 +476,9 @@ def _aero_nodal(mesh, smesh: ShellModel, cfg, nodal: dict, gauss: int = 4) -> np
     """Consistent nodal forces int N^T f dy of the line load over the shell elements it crosses."""
     from ..geometry.blade import chord_line
 
+    if smesh.info.get("spacing", "parametric") != "parametric":
+        raise InputError("loads.aero on a CalculiX shell mesh needs crosscheck spacing = \"parametric\" "
+                         f"(got {smesh.info['spacing']!r}): the load line is placed by element coordinates")
     s = smesh.subdivisions
     S = smesh.info["grid_per_edge"]
     seg = S // s  # grid points per shell element edge minus one (2 for S8R)
@@ -503,6 +560,9 @@ def shell_loads(case, mesh, smesh: ShellModel) -> ShellLoads:
             _add(nodal, smesh.points[p.point], p.force)
             res["point"] = res["point"] + np.asarray(p.force, dtype=float)
     if loads.edge:
+        if smesh.grid is None:
+            raise InputError("loads.edge on this CalculiX shell mesh is not supported (it has no ANCF "
+                             "sample grid: windIO blades)")
         res["edge"] = np.zeros(3)
         for e in loads.edge:
             res["edge"] = res["edge"] + _edge_nodal(mesh, smesh, e.edge, e.force, nodal)
@@ -589,7 +649,49 @@ def shell_frames(smesh: ShellModel, ref_dirs: np.ndarray) -> np.ndarray:
     return np.stack([e1, np.cross(n, e1), n], axis=1)
 
 
-def composite_lines(smesh: ShellModel, laminates: list, ref_dirs: np.ndarray) -> list:
+#: deepest fraction of the local radius of curvature the laminate may reach inward of the meshed surface
+#: in CalculiX's expansion (``fitted_offsets``)
+MAX_INWARD_DEPTH = 0.5
+
+
+def convex_curvature(smesh: ShellModel) -> np.ndarray:
+    """(n_shell,) largest curvature (1/m) of each blade shell element's edges that bends *towards* its
+    outward normal (a convex surface, on which a laminate laid inward converges): 8 (s . n) / L^2 of the
+    edges' mid-side nodes (s: the mid node's distance from the chord, L the chord); 0 for 4-node
+    elements and concave edges."""
+    if not smesh.quadratic:
+        return np.zeros(smesh.n_elements)
+    X = smesh.nodes[smesh.elements]
+    _, dN = _shell_shape(0.0, 0.0, 8)
+    n = np.cross(np.einsum("k,ekc->ec", dN[0], X), np.einsum("k,ekc->ec", dN[1], X))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    kappa = np.zeros(smesh.n_elements)
+    for a, b, m in ((0, 1, 4), (1, 2, 5), (2, 3, 6), (3, 0, 7)):
+        sag = np.einsum("ec,ec->e", X[:, m] - 0.5 * (X[:, a] + X[:, b]), n)
+        L2 = np.sum((X[:, b] - X[:, a]) ** 2, axis=1)
+        kappa = np.maximum(kappa, 8.0 * sag / L2)
+    return kappa
+
+
+def fitted_offsets(smesh: ShellModel, laminates: list, max_depth: float = MAX_INWARD_DEPTH):
+    """(n_shell,) CalculiX OFFSET of each blade shell element: the laminate's own (0.5 - z_ref / h: on
+    windIO blades 0.5, all of it inward of the outer mould line) except where that puts the inner face
+    deeper than ``max_depth`` times the local radius of a convex surface (:func:`convex_curvature`):
+    there the laminate cannot lie inward of the surface without folding (CalculiX stops with
+    "nonpositive jacobian"; the ANCF laminate, integrated on the reference surface with its curvature
+    factor limited to 1/h, does not see it), and the offset is moved outward just enough,
+    OFFSET = max_depth / (h kappa) - 0.5 (not below -0.5). Returns (offsets, changed mask)."""
+    h = np.array([laminates[int(e)].thickness for e in smesh.source_element])
+    own = np.array([0.5 - laminates[int(e)].z_reference / laminates[int(e)].thickness
+                    for e in smesh.source_element])
+    kappa = convex_curvature(smesh)
+    depth = (0.5 + own) * h * kappa  # inner face depth / radius
+    fit = np.maximum(-0.5, max_depth / np.maximum(h * kappa, 1e-300) - 0.5)
+    changed = depth > max_depth
+    return np.where(changed, np.minimum(own, fit), own), changed
+
+
+def composite_lines(smesh: ShellModel, laminates: list, ref_dirs: np.ndarray, offset: str = "laminate") -> list:
     """``*MATERIAL``, ``*ORIENTATION`` and ``*SHELL SECTION, COMPOSITE`` cards of the blade elements.
 
     ``laminates``: one materials.Laminate per *ANCF* element, ``ref_dirs`` (n_ancf, 3) their fibre
@@ -600,6 +702,9 @@ def composite_lines(smesh: ShellModel, laminates: list, ref_dirs: np.ndarray) ->
     the layup lists plies from the outer reference surface inward) with OFFSET = 0.5 - z_top / h (0.5:
     the meshed outer surface is the laminate's top face, the plies lie inward; notes in
     docs/validation.md). No ``*NORMAL`` cards (ccx 2.20 crashes on them with composite sections).
+    ``offset = "mid"`` writes OFFSET = 0 (the laminate centred on the meshed surface; diagnosis only);
+    ``"fitted"``: :func:`fitted_offsets` (the laminate's own offset except where it cannot fit inward of
+    a tightly curved convex surface).
     """
     mats: dict = {}
     for lam in laminates:
@@ -610,6 +715,11 @@ def composite_lines(smesh: ShellModel, laminates: list, ref_dirs: np.ndarray) ->
     for name, m in mats.items():
         L += _material_lines(mat_id[name], m)
     frames = shell_frames(smesh, ref_dirs)
+    if offset == "fitted":
+        offsets, changed = fitted_offsets(smesh, laminates)
+        smesh.info["offset_fitted_elements"] = int(changed.sum())
+        L.append(f"** {int(changed.sum())} elements with an offset moved outward (laminate deeper than "
+                 f"{MAX_INWARD_DEPTH} of the local radius)")
     for k in range(smesh.n_elements):
         lam = laminates[int(smesh.source_element[k])]
         e1, e2, _ = frames[k]
@@ -623,16 +733,18 @@ def composite_lines(smesh: ShellModel, laminates: list, ref_dirs: np.ndarray) ->
             ors[p.angle_deg] = f"OR{k + 1}_{len(ors) + 1}"
             L += [f"*ORIENTATION, NAME={ors[p.angle_deg]}, SYSTEM=RECTANGULAR",
                   ", ".join(_fmt(x) for x in np.concatenate([a, b]))]
-        offset = 0.5 - lam.z_reference / lam.thickness
+        off = {"laminate": 0.5 - lam.z_reference / lam.thickness, "mid": 0.0}.get(offset)
+        off = offsets[k] if off is None else off
         L += [f"*ELSET, ELSET=C{k + 1}", f"{k + 1},",
-              f"*SHELL SECTION, ELSET=C{k + 1}, COMPOSITE, OFFSET={_fmt(offset)}"]
+              f"*SHELL SECTION, ELSET=C{k + 1}, COMPOSITE, OFFSET={_fmt(off)}"]
         L += [f"{_fmt(p.thickness)}, , {mat_id[p.material.name]}, {ors[p.angle_deg]}"
               for p in reversed(lam.plies)]
     return L
 
 
 def deck_text(smesh: ShellModel, material, loads: ShellLoads, steps, heading: str = "ancf_taichi", *,
-              laminates: list | None = None, ref_dirs: np.ndarray | None = None) -> str:
+              laminates: list | None = None, ref_dirs: np.ndarray | None = None,
+              offset: str = "laminate") -> str:
     """The ``.inp`` text: the model once, then ``steps`` (a list of :class:`Step`).
 
     Sets: NALL, BLADE (elements), COLLAR, ROOT, HELD (root and collar, translations held), TIP (the
@@ -663,7 +775,7 @@ def deck_text(smesh: ShellModel, material, loads: ShellLoads, steps, heading: st
         L += ["*MATERIAL, NAME=BLADE_MAT", "*ELASTIC", f"{_fmt(E)}, {_fmt(nu)}", "*DENSITY", _fmt(rho),
               "*SHELL SECTION, ELSET=BLADE, MATERIAL=BLADE_MAT", _fmt(t)]
     else:  # the collar: isotropic, 100 x the stiffest ply modulus, the root laminates' mean thickness
-        L += composite_lines(smesh, laminates, ref_dirs)
+        L += composite_lines(smesh, laminates, ref_dirs, offset)
         root_lams = [laminates[int(e)] for e in np.unique(smesh.source_element)]
         E = max(p.material.E1 for lam in root_lams for p in lam.plies)
         nu = 0.3
