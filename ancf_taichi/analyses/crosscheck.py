@@ -210,12 +210,33 @@ def deck_junction(case, options: CrosscheckOptions) -> str:
     return "hinge" if case.geometry.junction == "hinged" else "merge"
 
 
+def check_supported(case, options: CrosscheckOptions) -> None:
+    """One-line InputError where the crosscheck of ``case`` asks for what its shell mesh cannot do:
+    windIO blades (:mod:`ancf_taichi.io.calculix_windio`) have merged junctions, their own node
+    placement and no ANCF sample grid (gravity and point loads only)."""
+    if case.geometry.kind != "windio":
+        if options.span_subdivisions is not None:
+            raise InputError(f"crosscheck.span_subdivisions = {options.span_subdivisions} applies to windIO "
+                             "blades only (geometry.kind = \"windio\"); use crosscheck.subdivisions")
+        return
+    unsupported = [what for what, bad in (
+        ("junction = \"hinge\"", deck_junction(case, options) == "hinge"),
+        (f"spacing = {options.spacing!r}", options.spacing is not None),
+        ("loads.aero", case.loads.aero is not None), ("loads.edge", bool(case.loads.edge)),
+        ("analyses nonlinear / dynamic", bool({"nonlinear", "dynamic"} & set(options.analyses)))) if bad]
+    if unsupported:
+        raise InputError(f"crosscheck of a windIO blade: {', '.join(unsupported)} not supported (supported: "
+                         "--analyses linear,modes with gravity and point loads, merged junctions, the shell "
+                         "mesh of the windIO surface)")
+
+
 def write_decks(case, options: CrosscheckOptions, folder) -> tuple:
     """Build the shell model of ``case`` and write its decks. Returns (decks {analysis: path}, shell
     model, loads, ANCF mesh the shell mesh was sampled from)."""
     from ..geometry import build_mesh
     from ..io import calculix as cx
 
+    check_supported(case, options)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     g = case.geometry
@@ -225,19 +246,9 @@ def write_decks(case, options: CrosscheckOptions, folder) -> tuple:
     if src.kind == "windio":
         from ..io.calculix_windio import windio_shell_mesh
 
-        unsupported = [what for what, bad in (
-            ("crosscheck.junction = \"hinge\"", deck_junction(case, options) == "hinge"),
-            ("crosscheck.spacing", options.spacing is not None), ("loads.aero", case.loads.aero is not None),
-            ("loads.edge", bool(case.loads.edge))) if bad]
-        if unsupported:
-            raise InputError(f"crosscheck of a windIO blade: {', '.join(unsupported)} not supported (the "
-                             "CalculiX mesh is the windIO surface, merged junctions; gravity and point loads)")
         smesh = windio_shell_mesh(src, options.subdivisions, options.span_subdivisions or options.subdivisions,
                                   options.element)
     else:
-        if options.span_subdivisions is not None:
-            raise InputError("crosscheck.span_subdivisions applies to windIO blades only; use "
-                             "crosscheck.subdivisions")
         smesh = cx.shell_mesh(src, options.subdivisions, options.element, junction=deck_junction(case, options),
                               spacing=options.spacing or "parametric")
     composite = {}

@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError, check_choice, check_int, check_positive
-from .calculix import COLLAR_WIDTH, ShellModel
+from .calculix_mesh import COLLAR_WIDTH, ShellModel
 
 
 def _named_points(mesh, nodes: np.ndarray, elements: np.ndarray):
