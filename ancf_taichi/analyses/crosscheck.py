@@ -441,9 +441,12 @@ def compare(case, model, smesh, sloads, anc: dict, ccx: dict, options, out: Path
         for n in names:
             ua = a_disp.get(n) if a_disp else None
             uc = (c_state or {}).get("tip_displacements", {}).get(n)
+            k = int(np.argmax(np.abs(uc))) if uc else None  # the largest CalculiX component
             rows.append({"point": n, "ancf": ua, "calculix": uc,
                          "diff_uz_pct": _pct(ua[2], uc[2]) if ua and uc else None,
-                         "diff_norm_pct": _pct(np.linalg.norm(ua), np.linalg.norm(uc)) if ua and uc else None})
+                         "diff_norm_pct": _pct(np.linalg.norm(ua), np.linalg.norm(uc)) if ua and uc else None,
+                         "main_component": None if k is None else "xyz"[k],
+                         "diff_main_pct": _pct(ua[k], uc[k]) if ua and uc else None})
         return rows
 
     if "linear" in anc:
@@ -591,18 +594,30 @@ def format_tables(summary: dict) -> str:
          f"ANCF elements sampled), {sm['n_nodes']} nodes, junction `{summary['options']['junction']}` "
          f"({sm['n_hinge_pairs']} hinge node pairs), root held over {sm['n_held_nodes']} nodes "
          f"(collar of {sm['n_collar_elements']} elements).", ""]
+    info = sm.get("info", {})
+    if info.get("spacing") == "windio_surface":
+        L[-1:-1] = [f"CalculiX mesh of the windIO surface at the ANCF nodes ({info.get('span_subdivisions')} "
+                    "shells per ANCF span row, up to "
+                    f"{sm['subdivisions']} per ANCF element around), junctions merged (knots: rigid joints)."]
+    if info.get("offset_fitted_elements"):
+        L[-1:-1] = [f"Laminate offsets moved outward on {info['offset_fitted_elements']} shells where the "
+                    "laminate is thicker than half the local radius of the surface (fitted offsets)."]
     if "mass" in t:
         m = t["mass"]
         cm = (f"{_f(m['calculix_emas'], '{:.6g}')} kg (ccx EMAS)" if m.get("calculix_emas") is not None
               else f"{_f(m['shell_area_mass'], '{:.6g}')} kg (rho t times the shell area)")
         L += [f"Mass: ANCF {_f(m['ancf'], '{:.6g}')} kg, CalculiX {cm}.", ""]
     if "static_linear" in t:
-        L += ["## Linear static", "", "| point | ANCF u_z (m) | CalculiX u_z (m) | diff u_z | diff abs(u) |",
-              "|---|---|---|---|---|"]
+        L += ["## Linear static", "", "| point | ANCF u_z (m) | CalculiX u_z (m) | diff u_z | diff abs(u) | "
+              "largest component: ANCF / CalculiX (m), diff |", "|---|---|---|---|---|---|"]
         for r in t["static_linear"]["rows"]:
+            c = r.get("main_component")
+            main = "-" if not c or not r["ancf"] or not r["calculix"] else (
+                f"u_{c}: {r['ancf']['xyz'.index(c)]:.5g} / {r['calculix']['xyz'.index(c)]:.5g}, "
+                f"{_f(r.get('diff_main_pct'), '{:+.2f} %')}")
             L.append(f"| {r['point']} | {_f(r['ancf'] and r['ancf'][2], '{:.5g}')} | "
                      f"{_f(r['calculix'] and r['calculix'][2], '{:.5g}')} | {_f(r['diff_uz_pct'], '{:+.2f} %')} | "
-                     f"{_f(r['diff_norm_pct'], '{:+.2f} %')} |")
+                     f"{_f(r['diff_norm_pct'], '{:+.2f} %')} | {main} |")
         sl = t["static_linear"]
         L += ["", _reaction_line(sl.get("ancf_reaction"), sl.get("calculix_reaction_rf"), sl.get("applied_load"))]
         L.append("")
@@ -663,9 +678,11 @@ def format_crosscheck(summary: dict) -> str:
                              "message": summary.get("message"), "output_dir": summary.get("output_dir")})]
     t = summary.get("tables", {})
     for r in t.get("static_linear", {}).get("rows", []):
-        lines.append(f"  linear {r['point']:8s} u_z ANCF {_f(r['ancf'] and r['ancf'][2], '{: .5g}')} m, "
-                     f"CalculiX {_f(r['calculix'] and r['calculix'][2], '{: .5g}')} m "
-                     f"({_f(r['diff_uz_pct'], '{:+.2f} %')})")
+        c = r.get("main_component") or "z"
+        k = "xyz".index(c)
+        lines.append(f"  linear {r['point']:8s} u_{c} ANCF {_f(r['ancf'] and r['ancf'][k], '{: .5g}')} m, "
+                     f"CalculiX {_f(r['calculix'] and r['calculix'][k], '{: .5g}')} m "
+                     f"({_f(r.get('diff_main_pct', r['diff_uz_pct']), '{:+.2f} %')})")
     if t.get("frequencies"):
         lines.append("  frequencies ANCF / CalculiX (Hz): " + ", ".join(
             f"{_f(r['ancf_hz'], '{:.4g}')}/{_f(r['calculix_hz'], '{:.4g}')}" for r in t["frequencies"]))
