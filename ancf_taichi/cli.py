@@ -178,8 +178,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "(OFFSET=0, 'mid', diagnosis only)")
     p.add_argument("--levels", default="0.1,0.2", metavar="L1,L2",
                    help="load factors of the nonlinear static comparison (default 0.1,0.2)")
-    p.add_argument("--analyses", default=",".join(("linear", "nonlinear", "modes", "dynamic")),
-                   metavar="A,B", help="any of linear,nonlinear,modes,dynamic (default: all)")
+    p.add_argument("--analyses", default=None,
+                   metavar="A,B", help="any of linear,nonlinear,modes,dynamic (default: all; windIO "
+                   "blades: linear,modes, the two they support)")
     p.add_argument("--t-end", type=float, help="dynamic: duration, s (default [solver] t_end)")
     p.add_argument("--dt", type=float, help="dynamic: CalculiX's largest increment, s "
                    "(default [solver] dt_output)")
@@ -277,6 +278,9 @@ def main(argv=None) -> int:
         if args.verb == "crosscheck":
             from .analyses.crosscheck import CrosscheckOptions, format_crosscheck, run_crosscheck
 
+            if args.analyses is None:
+                args.analyses = "linear,modes" if case.geometry.kind == "windio" else \
+                    "linear,nonlinear,modes,dynamic"
             names = tuple(a.strip() for a in args.analyses.split(",") if a.strip())
             if not names:
                 raise InputError(f"--analyses {args.analyses!r} names no analysis; give any of "

@@ -178,3 +178,22 @@ def test_iea15_ancf_against_calculix_composite_shells(tmp_path, taichi_runtime):
     log.info("tip_te ANCF %s, CalculiX %s", ua, uc)
     assert uc[0] < -1.0  # flapwise sag of metres
     assert ua[0] == pytest.approx(uc[0], rel=0.017)
+
+
+def test_crosscheck_verb_on_a_windio_case_writes_linear_and_modes_decks(tmp_path, capsys):
+    """Without --analyses a windIO case gets the two analyses it supports; an unsupported one is a one-line
+    error naming it."""
+    from ancf_taichi.cli import main
+
+    sets = ["--set", "geometry.sections=8", "--set", "geometry.elements_around=20"]
+    rc = main(["crosscheck", CASE, "--out", str(tmp_path / "a"), "--decks-only", "-q"] + sets)
+    out = capsys.readouterr().out
+    assert rc == 0 and "decks_only" in out
+    decks = sorted(p.name for p in (tmp_path / "a" / "calculix").glob("*.inp"))
+    assert decks == ["frequency.inp", "linear.inp"]
+    text = (tmp_path / "a" / "calculix" / "frequency.inp").read_text()
+    assert "COMPOSITE, OFFSET=0.5" in text and "offset moved outward" in text
+    rc = main(["crosscheck", CASE, "--out", str(tmp_path / "b"), "--decks-only", "-q", "--analyses",
+               "modes,dynamic"] + sets)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc != 0 and len(err) == 1 and "dynamic" in err[0] and "not supported" in err[0]
