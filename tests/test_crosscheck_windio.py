@@ -5,11 +5,12 @@ Tiers:
 * pure numpy (always run): the convex-curvature estimate of an 8-node shell on a circular arc is 1/R and
   the fitted offset moves a laminate out only where it cannot lie inward of the surface; the windIO
   shell mesh keeps every ANCF skin node, is conforming (each inner edge shared by two shells, three along
-  the TE-panel corners and the web attachments), clamps the root section and has the ANCF laminates'
-  mass; unsupported crosscheck options on windIO blades give one-line errors;
-* with ``ccx`` (skipped with the reason where it is missing): the IEA 15-MW blade at 10 x 20, ANCF against
-  CalculiX S8R composite shells, agrees on f1 to f5 and the linear flapwise tip deflection under gravity
-  within the margins measured here (docs/windio.md, "CalculiX composite shells").
+  the web attachments), clamps the root section and has the ANCF laminates' mass; unsupported crosscheck
+  options on windIO blades give one-line errors;
+* ``ancf-blade crosscheck`` on the IEA 15-MW case at 10 x 20: the linear and frequency decks always;
+  with ``ccx`` (the rest skipped with the reason where it is missing) ANCF against CalculiX S8R
+  composite shells agrees on f1 to f5 and the linear flapwise tip deflection under gravity within the
+  margins measured here (docs/windio.md, "CalculiX composite shells").
 """
 from __future__ import annotations
 
@@ -152,18 +153,34 @@ def test_unsupported_windio_crosscheck_options(bad, word):
         check_supported(iea15(), CrosscheckOptions(**{"analyses": ("modes",), **bad}))
 
 
-@needs_ccx
-def test_iea15_ancf_against_calculix_composite_shells(tmp_path, taichi_runtime):
-    """IEA 15-MW at 10 x 20: ANCF (318 elements, skins, TE panel and webs bonded, every root node fully
-    clamped, laminates inward of the OML) against 1200 S8R composite shells of the windIO surface (nodes
-    merged at the junctions: rigid knots; root and collar translations held; OFFSET from the laminate,
-    fitted at 5 narrow TE strips). Measured at 10 x 20 (docs/windio.md): f1 -1.7 %, f2 -0.1 %, f3 -2.9 %,
-    f4 +1.9 %, f5 -0.5 %, tip flapwise +1.0 %, mass +0.0 %; at 30 x 24 every one of f1 to f5 within
-    0.4 %. Margins: the measured gaps plus about 0.7 %."""
-    from ancf_taichi.analyses.crosscheck import CrosscheckOptions, run_crosscheck
+def test_iea15_ancf_against_calculix_composite_shells(tmp_path, capsys, taichi_runtime):
+    """``ancf-blade crosscheck`` on the IEA 15-MW case at 10 x 20, flapwise gravity, no --analyses (a
+    windIO case gets linear and modes, the two it supports). Without ccx: the two decks are written and
+    the rest is skipped. With ccx: ANCF (318 elements, skins, TE panel and webs bonded, every root node
+    fully clamped, laminates inward of the OML) against 1112 S8R composite shells of the windIO surface
+    (nodes merged at the junctions: rigid knots; root and collar translations held; OFFSET from the
+    laminate, fitted at 6 narrow TE strips). Measured (docs/windio.md): f1 -1.7 %, f2 -0.1 %, f3 -2.9 %,
+    f4 +1.9 %, f5 -0.5 %, tip flapwise +1.0 %, mass -0.2 %; at 30 x 24 f1 to f5 within 0.4 %. Margins:
+    the measured gaps plus about 0.7 %."""
+    import json
 
-    case = iea15(out=str(tmp_path))
-    summary = run_crosscheck(case, CrosscheckOptions(analyses=("modes", "linear"), threads=THREADS))
+    from ancf_taichi.cli import main
+
+    out = tmp_path / "x"
+    rc = main(["crosscheck", CASE, "--out", str(out), "-q", "--threads", str(THREADS),
+               "--set", "geometry.sections=10", "--set", "geometry.elements_around=20",
+               "--set", "loads.gravity=[-9.81,0.0,0.0]", "--set", "output.plots=false",
+               "--set", "output.vtk=false"])
+    printed = capsys.readouterr().out
+    assert rc == 0, printed
+    decks = sorted(p.name for p in (out / "calculix").glob("*.inp"))
+    assert decks == ["frequency.inp", "linear.inp"]
+    text = (out / "calculix" / "frequency.inp").read_text()
+    assert "COMPOSITE, OFFSET=0.5" in text and "offset moved outward" in text
+    if not HAVE_CCX:
+        assert "decks_only" in printed
+        pytest.skip("CalculiX (ccx) is not installed: apt-get install -y calculix-ccx (decks checked)")
+    summary = json.loads((out / "crosscheck.json").read_text())
     assert summary["status"] == "ok" and not summary.get("message"), summary.get("message")
     t = summary["tables"]
     assert t["mass"]["calculix_emas"] == pytest.approx(t["mass"]["ancf"], rel=6e-3)
@@ -176,24 +193,14 @@ def test_iea15_ancf_against_calculix_composite_shells(tmp_path, taichi_runtime):
     rows = {r["point"]: r for r in t["static_linear"]["rows"]}
     ua, uc = rows["tip_te"]["ancf"], rows["tip_te"]["calculix"]
     log.info("tip_te ANCF %s, CalculiX %s", ua, uc)
-    assert uc[0] < -1.0  # flapwise sag of metres
-    assert ua[0] == pytest.approx(uc[0], rel=0.017)
+    assert rows["tip_te"]["main_component"] == "x" and uc[0] < -1.0  # flapwise sag of metres
+    assert abs(rows["tip_te"]["diff_main_pct"]) < 1.7
 
 
-def test_crosscheck_verb_on_a_windio_case_writes_linear_and_modes_decks(tmp_path, capsys):
-    """Without --analyses a windIO case gets the two analyses it supports; an unsupported one is a one-line
-    error naming it."""
+def test_unsupported_analysis_on_a_windio_case_is_a_one_line_error(tmp_path, capsys):
     from ancf_taichi.cli import main
 
-    sets = ["--set", "geometry.sections=8", "--set", "geometry.elements_around=20"]
-    rc = main(["crosscheck", CASE, "--out", str(tmp_path / "a"), "--decks-only", "-q"] + sets)
-    out = capsys.readouterr().out
-    assert rc == 0 and "decks_only" in out
-    decks = sorted(p.name for p in (tmp_path / "a" / "calculix").glob("*.inp"))
-    assert decks == ["frequency.inp", "linear.inp"]
-    text = (tmp_path / "a" / "calculix" / "frequency.inp").read_text()
-    assert "COMPOSITE, OFFSET=0.5" in text and "offset moved outward" in text
-    rc = main(["crosscheck", CASE, "--out", str(tmp_path / "b"), "--decks-only", "-q", "--analyses",
-               "modes,dynamic"] + sets)
+    rc = main(["crosscheck", CASE, "--out", str(tmp_path), "--decks-only", "-q", "--analyses", "modes,dynamic"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc != 0 and len(err) == 1 and "dynamic" in err[0] and "not supported" in err[0]
+    assert not (tmp_path / "calculix").exists()  # refused before anything is built
