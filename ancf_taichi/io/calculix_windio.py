@@ -115,11 +115,13 @@ def windio_shell_mesh(mesh, around: int = 2, span: int = 2, element: str = "S8R"
 
     # skin grid [l, m]
     skin = np.zeros((n_l, n_m), np.int64)
+    skin_pos = np.zeros((n_l, n_m, 3))
     for l, s in enumerate(s_grid):
         cols = kp.columns(float(s))
         nd = np.concatenate([np.linspace(cols[i], cols[i + 1], n_i[i] * q + 1)[:-1] for i in range(n_int)]
                             + [cols[-1:]])
-        skin[l] = new_nodes(surface.point(float(s), nd))
+        skin_pos[l] = surface.point(float(s), nd)
+        skin[l] = new_nodes(skin_pos[l])
 
     elements, source = [], []
 
@@ -143,7 +145,7 @@ def windio_shell_mesh(mesh, around: int = 2, span: int = 2, element: str = "S8R"
     panel = np.zeros((n_l, n_p + 1), np.int64)
     t = np.linspace(0.0, 1.0, n_p + 1)[1:-1, None]
     for l in range(n_l):
-        A, B = nodes_at(nodes, skin[l, -1]), nodes_at(nodes, skin[l, 0])
+        A, B = skin_pos[l, -1], skin_pos[l, 0]
         panel[l, 0], panel[l, -1] = skin[l, -1], skin[l, 0]
         panel[l, 1:-1] = new_nodes((1 - t) * A + t * B)
     quads(panel, lambda l0, m0: panel_el[l0 // P], np.arange(n_l), np.arange(n_p + 1))
@@ -159,7 +161,7 @@ def windio_shell_mesh(mesh, around: int = 2, span: int = 2, element: str = "S8R"
         G = np.zeros((ls.size, n_g + 1), np.int64)
         t = np.linspace(0.0, 1.0, n_g + 1)[1:-1, None]
         for k, l in enumerate(ls):
-            A, B = nodes_at(nodes, skin[l, m_of_col[c_ss]]), nodes_at(nodes, skin[l, m_of_col[c_ps]])
+            A, B = skin_pos[l, m_of_col[c_ss]], skin_pos[l, m_of_col[c_ps]]
             G[k, 0], G[k, -1] = skin[l, m_of_col[c_ss]], skin[l, m_of_col[c_ps]]
             G[k, 1:-1] = new_nodes((1 - t) * A + t * B)
         quads(G, lambda l0, m0: web_el[l0 // P, m0 // (around * q)], np.arange(ls.size), np.arange(n_g + 1))
@@ -175,7 +177,7 @@ def windio_shell_mesh(mesh, around: int = 2, span: int = 2, element: str = "S8R"
     d_hat = d / length
     # the first shell row's length is q grid steps
     delta = collar * q * length
-    outer = new_ids = len(pts) + np.arange(root_line.size)
+    outer = len(pts) + np.arange(root_line.size)
     extra = [pts[root_line] + delta * d_hat]
     middle = None
     if q == 2:
@@ -195,7 +197,6 @@ def windio_shell_mesh(mesh, around: int = 2, span: int = 2, element: str = "S8R"
             else:
                 collar_el.append([outer[P0], outer[Q0], line[m0 + 1], line[m0]])
     collar_el = np.asarray(collar_el, np.int64)
-    del new_ids
     root = np.unique(root_line)
     held = np.unique(np.concatenate([root, collar_el.reshape(-1)]))
 
@@ -207,13 +208,3 @@ def windio_shell_mesh(mesh, around: int = 2, span: int = 2, element: str = "S8R"
     return ShellModel(nodes=pts, elements=elements, element_type=element, source_element=np.asarray(source),
                       collar_elements=collar_el, root=root, held=held, points=points, point_offset=offset,
                       subdivisions=around, grid=None, info=info_out)
-
-
-def nodes_at(chunks: list, node: int) -> np.ndarray:
-    """Position of node ``node`` in the list of node blocks being built."""
-    k = int(node)
-    for c in chunks:
-        if k < len(c):
-            return c[k]
-        k -= len(c)
-    raise IndexError(node)
