@@ -5,7 +5,8 @@ The independent reference for the ANCF blade is a conventional shell model of th
 1. **Surface.** Every ANCF element is sampled on its (S + 1) x (S + 1) local grid with
    :func:`ancf_taichi.io.vtk.sample_surface` (the reference surface r = S(x, y) e0, Eq. 15), S = s for
    4-node shells and S = 2 s for 8-node ones (the odd grid lines give the mid-side nodes), so every
-   ANCF element becomes s x s shell elements::
+   ANCF element becomes s x s shell elements (windIO blades get a mesh of the windIO surface at the
+   ANCF nodes instead, :mod:`.calculix_windio`: the sampled ANCF surface folds there in places)::
 
         ANCF element (s = 2), S8R          grid point (i, j), i along x, j along y
         o---o---o---o---o                  corner nodes: i, j even
