@@ -153,6 +153,7 @@ def test_unsupported_windio_crosscheck_options(bad, word):
         check_supported(iea15(), CrosscheckOptions(**{"analyses": ("modes",), **bad}))
 
 
+@pytest.mark.slow  # about 25 s of CPU (ANCF model, modes, linear static, two ccx runs)
 def test_iea15_ancf_against_calculix_composite_shells(tmp_path, capsys, taichi_runtime):
     """``ancf-blade crosscheck`` on the IEA 15-MW case at 10 x 20, flapwise gravity, no --analyses (a
     windIO case gets linear and modes, the two it supports). Without ccx: the two decks are written and
