@@ -69,6 +69,18 @@ class CrosscheckOptions:
     run_ccx : False writes the decks only
     ancf_tolerance : residual tolerance of the ANCF nonlinear static runs (default
         max(solver.tolerance, 1e-6))
+    spacing : where the shell nodes sit on each ANCF element: "parametric" (equal steps of the element
+        coordinates) or "arc" (equal arc length around the section, :func:`ancf_taichi.io.calculix.
+        sample_grid`); None (default): "parametric" (windIO meshes have a shell mesh of their own)
+    span_subdivisions : windIO blades: shell elements per ANCF span row (default: subdivisions);
+        ``subdivisions`` is then the count per ANCF element around the section
+        (:func:`ancf_taichi.io.calculix_windio.windio_shell_mesh`)
+    offset : where the laminate lies relative to the meshed surface: "laminate" (as the ANCF laminate
+        about its reference surface, OFFSET = 0.5 - z_ref / h), "fitted" (that, except where the
+        laminate cannot fit inward of a tightly curved convex surface:
+        :func:`ancf_taichi.io.calculix.fitted_offsets`) or "mid" (OFFSET = 0, the laminate centred on
+        the meshed surface: a different model, for diagnosis only); None (default): "fitted" on windIO
+        blades, "laminate" otherwise
     """
 
     subdivisions: int = 2
@@ -86,6 +98,9 @@ class CrosscheckOptions:
     executable: str | None = None
     run_ccx: bool = True
     ancf_tolerance: float | None = None
+    spacing: str | None = None
+    offset: str | None = None
+    span_subdivisions: int | None = None
 
     def __post_init__(self):
         check_int("crosscheck.subdivisions", self.subdivisions, 1, 32)
@@ -109,6 +124,12 @@ class CrosscheckOptions:
             if getattr(self, name) is not None:
                 check_positive(f"crosscheck.{name}", getattr(self, name))
         check_int("crosscheck.threads", self.threads, 1, 1024)
+        if self.span_subdivisions is not None:
+            check_int("crosscheck.span_subdivisions", self.span_subdivisions, 1, 64)
+        if self.spacing is not None:
+            check_choice("crosscheck.spacing", self.spacing, ("parametric", "arc"))
+        if self.offset is not None:
+            check_choice("crosscheck.offset", self.offset, ("laminate", "fitted", "mid"))
 
 
 # -- helpers ----------------------------------------------------------------------------------------------
@@ -189,25 +210,54 @@ def deck_junction(case, options: CrosscheckOptions) -> str:
     return "hinge" if case.geometry.junction == "hinged" else "merge"
 
 
+def check_supported(case, options: CrosscheckOptions) -> None:
+    """One-line InputError where the crosscheck of ``case`` asks for what its shell mesh cannot do:
+    windIO blades (:mod:`ancf_taichi.io.calculix_windio`) have merged junctions, their own node
+    placement and no ANCF sample grid (gravity and point loads only)."""
+    if case.geometry.kind != "windio":
+        if options.span_subdivisions is not None:
+            raise InputError(f"crosscheck.span_subdivisions = {options.span_subdivisions} applies to windIO "
+                             "blades only (geometry.kind = \"windio\"); use crosscheck.subdivisions")
+        return
+    unsupported = [what for what, bad in (
+        ("junction = \"hinge\"", deck_junction(case, options) == "hinge"),
+        (f"spacing = {options.spacing!r}", options.spacing is not None),
+        ("loads.aero", case.loads.aero is not None), ("loads.edge", bool(case.loads.edge)),
+        ("analyses nonlinear / dynamic", bool({"nonlinear", "dynamic"} & set(options.analyses)))) if bad]
+    if unsupported:
+        raise InputError(f"crosscheck of a windIO blade: {', '.join(unsupported)} not supported (supported: "
+                         "--analyses linear,modes with gravity and point loads, merged junctions, the shell "
+                         "mesh of the windIO surface)")
+
+
 def write_decks(case, options: CrosscheckOptions, folder) -> tuple:
     """Build the shell model of ``case`` and write its decks. Returns (decks {analysis: path}, shell
     model, loads, ANCF mesh the shell mesh was sampled from)."""
     from ..geometry import build_mesh
     from ..io import calculix as cx
 
+    check_supported(case, options)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     g = case.geometry
     if g.kind == "blade" and options.shell_sections is not None:
         g = dataclasses.replace(g, sections=int(options.shell_sections))
     src = build_mesh(g)
-    smesh = cx.shell_mesh(src, options.subdivisions, options.element, junction=deck_junction(case, options))
+    if src.kind == "windio":
+        from ..io.calculix_windio import windio_shell_mesh
+
+        smesh = windio_shell_mesh(src, options.subdivisions, options.span_subdivisions or options.subdivisions,
+                                  options.element)
+    else:
+        smesh = cx.shell_mesh(src, options.subdivisions, options.element, junction=deck_junction(case, options),
+                              spacing=options.spacing or "parametric")
     composite = {}
     if case.is_composite:  # laminated skins: composite sections, one orientation per element and angle
         from ..materials.skin import LaminatedSkin
 
         skin = LaminatedSkin.from_case(case, src)
-        composite = {"laminates": skin.laminates, "ref_dirs": skin.data["ref_dir"]}
+        composite = {"laminates": skin.laminates, "ref_dirs": skin.data["ref_dir"],
+                     "offset": options.offset or ("fitted" if src.kind == "windio" else "laminate")}
         smesh.info["areal_density"] = skin.data["areal_density"][smesh.source_element]
     loads = cx.shell_loads(case, src, smesh)
     s = case.solver
@@ -391,9 +441,12 @@ def compare(case, model, smesh, sloads, anc: dict, ccx: dict, options, out: Path
         for n in names:
             ua = a_disp.get(n) if a_disp else None
             uc = (c_state or {}).get("tip_displacements", {}).get(n)
+            k = int(np.argmax(np.abs(uc))) if uc else None  # the largest CalculiX component
             rows.append({"point": n, "ancf": ua, "calculix": uc,
                          "diff_uz_pct": _pct(ua[2], uc[2]) if ua and uc else None,
-                         "diff_norm_pct": _pct(np.linalg.norm(ua), np.linalg.norm(uc)) if ua and uc else None})
+                         "diff_norm_pct": _pct(np.linalg.norm(ua), np.linalg.norm(uc)) if ua and uc else None,
+                         "main_component": None if k is None else "xyz"[k],
+                         "diff_main_pct": _pct(ua[k], uc[k]) if ua and uc else None})
         return rows
 
     if "linear" in anc:
@@ -541,18 +594,30 @@ def format_tables(summary: dict) -> str:
          f"ANCF elements sampled), {sm['n_nodes']} nodes, junction `{summary['options']['junction']}` "
          f"({sm['n_hinge_pairs']} hinge node pairs), root held over {sm['n_held_nodes']} nodes "
          f"(collar of {sm['n_collar_elements']} elements).", ""]
+    info = sm.get("info", {})
+    if info.get("spacing") == "windio_surface":
+        L[-1:-1] = [f"CalculiX mesh of the windIO surface at the ANCF nodes ({info.get('span_subdivisions')} "
+                    "shells per ANCF span row, up to "
+                    f"{sm['subdivisions']} per ANCF element around), junctions merged (knots: rigid joints)."]
+    if info.get("offset_fitted_elements"):
+        L[-1:-1] = [f"Laminate offsets moved outward on {info['offset_fitted_elements']} shells where the "
+                    "laminate is thicker than half the local radius of the surface (fitted offsets)."]
     if "mass" in t:
         m = t["mass"]
         cm = (f"{_f(m['calculix_emas'], '{:.6g}')} kg (ccx EMAS)" if m.get("calculix_emas") is not None
               else f"{_f(m['shell_area_mass'], '{:.6g}')} kg (rho t times the shell area)")
         L += [f"Mass: ANCF {_f(m['ancf'], '{:.6g}')} kg, CalculiX {cm}.", ""]
     if "static_linear" in t:
-        L += ["## Linear static", "", "| point | ANCF u_z (m) | CalculiX u_z (m) | diff u_z | diff abs(u) |",
-              "|---|---|---|---|---|"]
+        L += ["## Linear static", "", "| point | ANCF u_z (m) | CalculiX u_z (m) | diff u_z | diff abs(u) | "
+              "largest component: ANCF / CalculiX (m), diff |", "|---|---|---|---|---|---|"]
         for r in t["static_linear"]["rows"]:
+            c = r.get("main_component")
+            main = "-" if not c or not r["ancf"] or not r["calculix"] else (
+                f"u_{c}: {r['ancf']['xyz'.index(c)]:.5g} / {r['calculix']['xyz'.index(c)]:.5g}, "
+                f"{_f(r.get('diff_main_pct'), '{:+.2f} %')}")
             L.append(f"| {r['point']} | {_f(r['ancf'] and r['ancf'][2], '{:.5g}')} | "
                      f"{_f(r['calculix'] and r['calculix'][2], '{:.5g}')} | {_f(r['diff_uz_pct'], '{:+.2f} %')} | "
-                     f"{_f(r['diff_norm_pct'], '{:+.2f} %')} |")
+                     f"{_f(r['diff_norm_pct'], '{:+.2f} %')} | {main} |")
         sl = t["static_linear"]
         L += ["", _reaction_line(sl.get("ancf_reaction"), sl.get("calculix_reaction_rf"), sl.get("applied_load"))]
         L.append("")
@@ -613,9 +678,11 @@ def format_crosscheck(summary: dict) -> str:
                              "message": summary.get("message"), "output_dir": summary.get("output_dir")})]
     t = summary.get("tables", {})
     for r in t.get("static_linear", {}).get("rows", []):
-        lines.append(f"  linear {r['point']:8s} u_z ANCF {_f(r['ancf'] and r['ancf'][2], '{: .5g}')} m, "
-                     f"CalculiX {_f(r['calculix'] and r['calculix'][2], '{: .5g}')} m "
-                     f"({_f(r['diff_uz_pct'], '{:+.2f} %')})")
+        c = r.get("main_component") or "z"
+        k = "xyz".index(c)
+        lines.append(f"  linear {r['point']:8s} u_{c} ANCF {_f(r['ancf'] and r['ancf'][k], '{: .5g}')} m, "
+                     f"CalculiX {_f(r['calculix'] and r['calculix'][k], '{: .5g}')} m "
+                     f"({_f(r.get('diff_main_pct', r['diff_uz_pct']), '{:+.2f} %')})")
     if t.get("frequencies"):
         lines.append("  frequencies ANCF / CalculiX (Hz): " + ", ".join(
             f"{_f(r['ancf_hz'], '{:.4g}')}/{_f(r['calculix_hz'], '{:.4g}')}" for r in t["frequencies"]))
