@@ -1,0 +1,221 @@
+"""Beam properties of a composite cross-section by thin-walled laminate theory, and of a windIO blade's
+sections from the file's own layup and airfoils (no ANCF mesh, no element): docs/windio.md, "The
+file's layup integrated over the file's section".
+
+Walls
+    A section is a set of walls. A wall is a reference line (a polyline in the section plane, m) with a
+    laminate laid to one side of it (``side = "left"`` of the direction of travel, ``"right"``, or
+    ``"centre"``: the laminate's mid-plane on the line). A blade's skin is laid inward of the outer mould
+    line: walked counter-clockwise (suction-side TE over the LE to the pressure-side TE, windIO's nd
+    direction, in a frame with the chord along +x from the LE and the suction side at +y) the inside is on
+    the left.
+
+Axial modulus of a ply in a laminate (``modulus``)
+    A beam section carries the axial stress of each ply along the span (the laminate's x axis, the
+    fibre angle measured from it). With the laminate's in-plane membrane resultants across the wall and
+    in shear free (N_s = N_xs = 0, the thin-walled beam's assumption), a unit axial strain gives the
+    laminate strains eps = A^-1 e_1 / (A^-1)_11, ply k carries sigma_x,k = (Qbar_k eps)_1, and the
+    laminate's A11* = 1 / (A^-1)_11 = sum_k h_k sigma_x,k: ``"laminate"`` (default), each ply's stress at
+    its own depth. ``"ply"``: each ply free on its own, E_x,k = 1 / (Qbar_k^-1)_11 (the off-axis modulus).
+    ``"restrained"``: Qbar_k,11 (transverse and shear strains held at zero).
+
+Area of a ply
+    At depth d from the reference line along the wall's normal n (into the laminate) the ply's length
+    around the section is (1 - kappa d) ds, kappa the reference line's curvature (positive where n points
+    to its centre of curvature: a convex outer mould line with the plies inside). Exact for a circular
+    tube; ``curvature=False`` drops it (flat plies). |kappa| is limited to 1 / h (h the laminate's
+    thickness) as in materials/windio_layup.py, so the factor stays positive where a laminate fills a
+    sharp nose.
+
+Integrals (per wall segment, exact in the thickness, the segment straight)
+    EA = sum E*_k A_k, the elastic centre c = sum E*_k int q dA / EA, the bending tensor
+    EI = sum E*_k int (q - c)(q - c)^T dA with the ply's own spread across the wall (n n^T int d^2) and
+    along the segment (t t^T ds^2 / 12) included; the same with the densities for the mass per length,
+    the mass centre and the mass moments of inertia per length. Principal axes from the eigenvectors of
+    EI about c. Torsion is not computed.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+
+log = logging.getLogger(__name__)
+
+MODULUS_RULES = ("laminate", "ply", "restrained")
+SIDES = ("left", "right", "centre")
+
+
+@dataclass(frozen=True)
+class Wall:
+    """One wall of a thin-walled section.
+
+    Parameters
+    ----------
+    points : (n + 1, 2) array
+        The reference line, m.
+    plies : sequence of (Ply, thickness m, fibre angle deg)
+        The laminate from the reference line outward into the wall (for ``side = "centre"`` from one face
+        to the other, the left face first).
+    side : {"left", "right", "centre"}
+        Where the laminate lies relative to the line's direction of travel.
+    curvature : (n,) array, optional
+        Curvature of the reference line at each segment, 1/m, positive where the line turns left; by
+        default from the polyline's turning angles.
+    name : str
+    """
+
+    points: np.ndarray
+    plies: tuple
+    side: str = "left"
+    curvature: np.ndarray | None = None
+    name: str = ""
+
+    def __post_init__(self):
+        if self.side not in SIDES:
+            raise InputError(f"wall {self.name!r}: side = {self.side!r} is not one of {list(SIDES)}")
+        p = np.asarray(self.points, float)
+        if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2:
+            raise InputError(f"wall {self.name!r}: points must be (n >= 2, 2), got {p.shape}")
+        for ply, t, _ in self.plies:
+            if not t > 0.0:
+                raise InputError(f"wall {self.name!r}: ply {ply.name!r} thickness = {t} must be > 0")
+
+
+def axial_moduli(plies, rule: str = "laminate") -> np.ndarray:
+    """(n_plies,) axial modulus E*_k (Pa) of each ply of a laminate along its x axis (the span), by
+    ``rule`` (module docstring): ``"laminate"`` sigma_x,k of a unit axial strain with N_s = N_xs = 0,
+    ``"ply"`` 1 / (Qbar_k^-1)_11, ``"restrained"`` Qbar_k,11."""
+    if rule not in MODULUS_RULES:
+        raise InputError(f"modulus = {rule!r} is not one of {list(MODULUS_RULES)}")
+    Q = np.array([p.Qbar(a) for p, _, a in plies])
+    if rule == "restrained":
+        return Q[:, 0, 0].copy()
+    if rule == "ply":
+        return 1.0 / np.linalg.inv(Q)[:, 0, 0]
+    h = np.array([t for _, t, _ in plies])
+    A = np.einsum("k,kij->ij", h, Q)
+    c = np.linalg.inv(A)[:, 0]
+    eps = c / c[0]
+    return Q[:, 0, :] @ eps
+
+
+def _turning_curvature(p: np.ndarray) -> np.ndarray:
+    """(n,) curvature of a polyline's segments from its vertices' turning angles (left turn positive)."""
+    d = np.diff(p, axis=0)
+    ds = np.hypot(d[:, 0], d[:, 1])
+    ang = np.arctan2(d[:, 1], d[:, 0])
+    turn = np.angle(np.exp(1j * np.diff(ang)))  # at the interior vertices
+    kv = turn / (0.5 * (ds[:-1] + ds[1:]))
+    kv = np.concatenate([[kv[0] if kv.size else 0.0], kv, [kv[-1] if kv.size else 0.0]])
+    return 0.5 * (kv[:-1] + kv[1:])
+
+
+@dataclass
+class SectionProperties:
+    """Beam properties of a thin-walled section in the frame of its walls' points (m).
+
+    ``EA`` N; ``centre`` the elastic (tension) centre; ``EI`` (2, 2) about it, N m^2, EI_ij =
+    int E q_i q_j dA (EI[0, 0] resists bending that displaces along y, EI[1, 1] along x);
+    ``principal`` the two principal values (ascending) and ``principal_axes`` (2, 2) their unit axes as
+    columns (the axis of the strain gradient: a principal value is int E (q . a)^2 dA); ``mass`` kg/m,
+    ``mass_centre``, ``mass_inertia`` (2, 2) kg m about the mass centre (int rho q_i q_j dA).
+    """
+
+    EA: float
+    centre: np.ndarray
+    EI: np.ndarray
+    principal: np.ndarray
+    principal_axes: np.ndarray
+    mass: float
+    mass_centre: np.ndarray
+    mass_inertia: np.ndarray
+    parts: dict = field(default_factory=dict)
+
+
+def _wall_moments(w: Wall, rule: str, curvature: bool):
+    """(E-weighted, rho-weighted) zeroth, first and second area moments of a wall about the origin."""
+    p = np.asarray(w.points, float)
+    d = np.diff(p, axis=0)
+    ds = np.hypot(d[:, 0], d[:, 1])
+    keep = ds > 0.0
+    t = d[keep] / ds[keep, None]
+    mid = 0.5 * (p[:-1] + p[1:])[keep]
+    ds = ds[keep]
+    left = np.stack([-t[:, 1], t[:, 0]], axis=-1)
+    kap = (np.asarray(w.curvature, float)[keep] if w.curvature is not None else _turning_curvature(p)[keep])
+    h = sum(th for _, th, _ in w.plies)
+    if w.side == "left":
+        n, k, d0 = left, kap, 0.0
+    elif w.side == "right":
+        n, k, d0 = -left, -kap, 0.0
+    else:
+        n, k, d0 = left, kap, -0.5 * h
+    if not curvature:
+        k = np.zeros_like(k)
+    k = np.clip(k, -1.0 / h, 1.0 / h)
+    E = axial_moduli(w.plies, rule)
+    out = np.zeros((2, 6))  # rows: E, rho; cols: m0, m1x, m1y, m2xx, m2xy, m2yy
+    z = d0
+    for (ply, th, _), Ek in zip(w.plies, E):
+        z0, z1 = z, z + th
+        z = z1
+        i = [(z1 ** m - z0 ** m) / m for m in range(1, 5)]  # int d^(m-1) dd
+        a0 = ds * (i[0] - k * i[1])   # int (1 - k d) dd ds
+        a1 = ds * (i[1] - k * i[2])   # int d (1 - k d)
+        a2 = ds * (i[2] - k * i[3])   # int d^2 (1 - k d)
+        m1 = mid * a0[:, None] + n * a1[:, None]
+        m2 = (np.einsum("s,si,sj->ij", a0, mid, mid) + np.einsum("s,si,sj->ij", a1, mid, n)
+              + np.einsum("s,si,sj->ij", a1, n, mid) + np.einsum("s,si,sj->ij", a2, n, n)
+              + np.einsum("s,si,sj->ij", a0 * ds ** 2 / 12.0, t, t))
+        row = np.array([a0.sum(), *m1.sum(axis=0), m2[0, 0], m2[0, 1], m2[1, 1]])
+        out[0] += Ek * row
+        out[1] += ply.rho * row
+    return out
+
+
+def _about_centre(m: np.ndarray):
+    m0 = m[0]
+    c = np.array([m[1], m[2]]) / m0
+    M2 = np.array([[m[3], m[4]], [m[4], m[5]]])
+    return m0, c, M2 - m0 * np.outer(c, c)
+
+
+def section_properties(walls, modulus: str = "laminate", curvature: bool = True) -> SectionProperties:
+    """Thin-walled beam properties of the walls together (module docstring).
+
+    Parameters
+    ----------
+    walls : sequence of Wall
+    modulus : {"laminate", "ply", "restrained"}
+        The ply axial modulus rule (:func:`axial_moduli`).
+    curvature : bool
+        Scale each ply's area by (1 - kappa d) (True) or take flat plies.
+
+    Returns
+    -------
+    SectionProperties
+        ``parts`` holds each wall's (by name) EA (N) and its share of the bending tensor about the
+        section's elastic centre (N m^2).
+    """
+    if not walls:
+        raise InputError("a section needs at least one wall")
+    per = [_wall_moments(w, modulus, curvature) for w in walls]
+    tot = np.sum(per, axis=0)
+    EA, c, EI = _about_centre(tot[0])
+    mass, cm, J = _about_centre(tot[1])
+    lam, vec = np.linalg.eigh(EI)
+    parts = {}
+    for w, m in zip(walls, per):
+        e = m[0]
+        M2 = np.array([[e[3], e[4]], [e[4], e[5]]])
+        m1 = np.array([e[1], e[2]])
+        about = M2 - np.outer(m1, c) - np.outer(c, m1) + e[0] * np.outer(c, c)
+        key = w.name or f"wall{len(parts)}"
+        prev = parts.get(key)
+        parts[key] = {"EA": float(e[0]) + (prev["EA"] if prev else 0.0),
+                      "EI": (about + (np.asarray(prev["EI"]) if prev else 0.0)).tolist()}
+    return SectionProperties(float(EA), c, EI, lam, vec, float(mass), cm, J, parts)

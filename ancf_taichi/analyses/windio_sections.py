@@ -1,0 +1,173 @@
+"""A windIO blade's section properties from the file's own layup over the file's own airfoil, by
+thin-walled laminate theory (analyses/thin_walled_section.py), beside the file's 6x6 and the ANCF mesh's
+sections (windio_checks.section_stiffness): docs/windio.md, "The file's layup integrated over the file's
+section".
+
+The section at span position s (no mesh, no element, no boundary spreading):
+
+- outer mould line: the file's airfoils blended by relative thickness (geometry/airfoil_sections.py, the
+  rule the mesh uses), scaled by the chord; coordinates (u along the chord from the reference axis to the
+  TE, v normal to it towards the suction side), the file's section frame being x_s = v, y_s = u;
+- skin: the nd arc cut at every shell layer's start and end arc at s (the file's values, anchors and
+  widths resolved by the loader); each interval carries the layers that cover its middle, in the file's
+  order from the outer mould line inward, with their thickness at s; laid inward of the outer mould line
+  (``reference = "outer"``), each ply's area scaled by (1 - kappa d) (kappa from the airfoil spline);
+- flatback: the straight TE segment between the file's two TE points (outside the nd arc) with
+  ``te_panel`` = ``"suction"`` (the stack at nd = 0+, as the ANCF default), ``"skins"`` (the layers at
+  both TE points) or ``"none"``;
+- webs: straight walls between the web's attachment points, the web laminate centred on the line;
+  ``web_attach = "inner"`` (default) ends them at the inner surface of the skin (moved inward along the
+  skin's normal by its laminate thickness), ``"outer"`` at the outer mould line (as the ANCF mesh);
+- the ply axial modulus rule ``modulus`` (thin_walled_section.axial_moduli), fibre angle from the span.
+"""
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from ..errors import InputError
+from .thin_walled_section import Wall, section_properties
+
+log = logging.getLogger(__name__)
+
+TE_PANEL_RULES = ("suction", "skins", "none")
+WEB_ATTACH = ("inner", "outer")
+EDGE_ND = 1e-9
+
+
+def _covers(a: float, b: float, nd: float) -> bool:
+    return (a <= nd <= b) if a <= b else (nd >= a or nd <= b)
+
+
+def shell_layers_at(bd, s: float, nd: float) -> list:
+    """The shell layers (file order) whose arc covers nd at s and whose thickness there is positive."""
+    out = []
+    for ly in bd.layers:
+        if ly.web is not None or ly.start_nd_arc is None or ly.end_nd_arc is None:
+            continue
+        if float(ly.thickness(s)) > 0.0 and _covers(float(ly.start_nd_arc(s)), float(ly.end_nd_arc(s)), nd):
+            out.append(ly)
+    return out
+
+
+def _plies(bd, layers, s: float, exclude=()):
+    from ..materials.windio_layup import windio_ply
+
+    return tuple((windio_ply(bd.materials[ly.material]), float(ly.thickness(s)), float(ly.fiber_orientation(s)))
+                 for ly in layers if ly.name not in exclude)
+
+
+def windio_section_walls(bd, s: float, surface=None, samples: int = 2400, te_panel: str = "suction",
+                         web_attach: str = "inner", exclude=()) -> tuple[list, dict]:
+    """The walls of the blade's section at s in the (u, v) frame (module docstring), m, and a dict with
+    the chord, the reference axis offset and the intervals (nd range, layer names).
+
+    ``samples`` segments around the whole nd arc (at least 6 per interval); ``exclude`` layer names to
+    leave out (for the diagnostics)."""
+    from ..geometry.windio_mesh import BladeSurface
+
+    if te_panel not in TE_PANEL_RULES:
+        raise InputError(f"te_panel = {te_panel!r} is not one of {list(TE_PANEL_RULES)}")
+    if web_attach not in WEB_ATTACH:
+        raise InputError(f"web_attach = {web_attach!r} is not one of {list(WEB_ATTACH)}")
+    if not 0.0 <= s <= 1.0:
+        raise InputError(f"s = {s} is outside the allowed range [0, 1]")
+    surface = surface or BladeSurface(bd)
+    cv = surface.curve(s)
+    c, oy, ox = float(surface.chord(s)), float(surface.offset_y(s)), float(surface.offset_x(s))
+
+    def uv(nd):
+        p = cv.points(nd)
+        return np.column_stack([c * p[:, 0] - oy, c * p[:, 1] + ox])
+
+    def kappa(nd):
+        x1, y1, x2, y2 = cv.x(nd, 1), cv.y(nd, 1), cv.x(nd, 2), cv.y(nd, 2)
+        return (x1 * y2 - y1 * x2) / (x1 * x1 + y1 * y1) ** 1.5 / c
+
+    cuts = {0.0, 1.0}
+    for ly in bd.layers:
+        if ly.web is None and ly.start_nd_arc is not None and float(ly.thickness(s)) > 0.0:
+            cuts.update(float(np.clip(f(s), 0.0, 1.0)) for f in (ly.start_nd_arc, ly.end_nd_arc))
+    cuts = np.array(sorted(cuts))
+    cuts = cuts[np.concatenate([[True], np.diff(cuts) > 1e-12])]
+    walls, intervals = [], []
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        layers = [ly for ly in shell_layers_at(bd, s, 0.5 * (a + b)) if ly.name not in exclude]
+        intervals.append({"nd": (float(a), float(b)), "layers": [ly.name for ly in layers]})
+        if not layers:
+            continue
+        n = max(6, int(np.ceil(samples * (b - a))))
+        nd = np.linspace(a, b, n + 1)
+        walls.append(Wall(uv(nd), _plies(bd, layers, s), "left", kappa(0.5 * (nd[1:] + nd[:-1])),
+                          name=_region_name(layers)))
+    gap = uv(np.array([1.0, 0.0]))
+    if te_panel != "none" and np.hypot(*(gap[1] - gap[0])) > 1e-6:
+        ss = shell_layers_at(bd, s, EDGE_ND)
+        if te_panel == "skins":
+            ps = {ly.name for ly in shell_layers_at(bd, s, 1.0 - EDGE_ND)}
+            ss = [ly for ly in ss if ly.name in ps]
+        plies = _plies(bd, ss, s, exclude)
+        if plies:
+            walls.append(Wall(gap, plies, "left", np.zeros(1), name="te_panel"))
+    for web in bd.webs:
+        layers = [ly for ly in bd.layers if ly.web == web.name and float(ly.thickness(s)) > 0.0
+                  and ly.name not in exclude]
+        if not layers or web.start_nd_arc is None or web.end_nd_arc is None:
+            continue
+        nd = np.array([float(web.start_nd_arc(s)), float(web.end_nd_arc(s))])
+        p = uv(nd)
+        if web_attach == "inner":
+            t = cv.tangent(nd)
+            inward = np.column_stack([-t[:, 1], t[:, 0]]) / np.hypot(t[:, 0], t[:, 1])[:, None]
+            depth = [sum(float(ly.thickness(s)) for ly in shell_layers_at(bd, s, x)) for x in nd]
+            p = p + inward * np.asarray(depth)[:, None]
+        walls.append(Wall(p, _plies(bd, layers, s), "centre", np.zeros(1), name=web.name))
+    return walls, {"s": float(s), "chord": c, "offset_y": oy, "offset_x": ox, "intervals": intervals}
+
+
+def _region_name(layers) -> str:
+    names = {ly.name for ly in layers}
+    for key in ("Spar_Cap", "TE_reinforcement", "LE_reinforcement", "filler"):
+        hit = sorted(n for n in names if key in n)
+        if hit:
+            return hit[0] if key != "filler" else "panels"
+    return "skin"
+
+
+def file_section(bd, s: float) -> dict:
+    """The file's section at s (linear between its stations): EA = K33 (N), the condensed bending tensor
+    [[EI_flap, EI_fe], [EI_fe, EI_edge]] in the section frame (beam_reference.section_bending), its
+    principal values (ascending), the tension centre (x_s, y_s) = (-K35, K34) / K33 (m, about the
+    reference axis), mass per length, centre of mass (cm_x, cm_y) and i_flap, i_edge."""
+    from .beam_reference import section_bending
+
+    ep = bd.elastic
+    if ep is None:
+        raise InputError(f"geometry.file = '{bd.source}': the blade has no elastic_properties")
+    K = np.array([[np.interp(s, ep.stiffness_grid, ep.stiffness[:, i, j]) for j in range(6)] for i in range(6)])
+    D = section_bending(K[None], "condensed")[0]
+    ig = ep.inertia_grid
+    return {"s": float(s), "EA": float(K[2, 2]), "D": D, "principal": np.linalg.eigvalsh(D),
+            "tension_centre": np.array([-K[2, 4], K[2, 3]]) / K[2, 2],
+            "mass": float(np.interp(s, ig, ep.mass)),
+            "mass_centre": np.array([np.interp(s, ig, ep.cm_x), np.interp(s, ig, ep.cm_y)]),
+            "i_flap": float(np.interp(s, ig, ep.i_flap)), "i_edge": float(np.interp(s, ig, ep.i_edge))}
+
+
+def windio_section(bd, s: float, surface=None, modulus: str = "laminate", curvature: bool = True,
+                   **walls_kw) -> dict:
+    """Thin-walled properties of the file's section at s (module docstring), in the file's section frame
+    (x_s to the suction side, y_s to the TE, about the reference axis): EA (N), D = [[EI_flap, EI_fe],
+    [EI_fe, EI_edge]] about the elastic centre (N m^2; EI_flap = int E x_s^2, EI_edge = int E y_s^2),
+    its principal values (ascending), the elastic centre, mass per length (kg/m), centre of mass and
+    i_flap = int rho x_s^2, i_edge = int rho y_s^2 about it (kg m), each region's share of EI_edge."""
+    walls, info = windio_section_walls(bd, s, surface, **walls_kw)
+    sp = section_properties(walls, modulus, curvature)
+    swap = lambda M: np.array([[M[1, 1], M[0, 1]], [M[0, 1], M[0, 0]]])  # (u, v) -> (x_s, y_s) = (v, u)
+    return {"s": float(s), "EA": sp.EA, "D": swap(sp.EI), "principal": sp.principal,
+            "elastic_centre": sp.centre[::-1].copy(), "mass": sp.mass, "mass_centre": sp.mass_centre[::-1].copy(),
+            "i_flap": float(sp.mass_inertia[1, 1]), "i_edge": float(sp.mass_inertia[0, 0]),
+            "edge_by_region": {k: float(np.asarray(v["EI"])[0, 0]) for k, v in sp.parts.items()},
+            "flap_by_region": {k: float(np.asarray(v["EI"])[1, 1]) for k, v in sp.parts.items()},
+            "info": info, "walls": walls}
