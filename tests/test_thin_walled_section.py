@@ -100,3 +100,27 @@ def test_laminate_condensation_against_classical_laminate_theory():
         axial_moduli(one, "hoop")
     with pytest.raises(InputError, match="side"):
         Wall(np.zeros((2, 2)), one, side="up")
+
+
+def test_solid_polygon_with_a_wall_hole():
+    """A solid b x h rectangle: EA = E b h, EI = E b h^3 / 12 (both axes), and with a wall of thickness t
+    laid inward along its boundary as a hole the solid fills only the inner (b - 2t) x (h - 2t)
+    rectangle (the wall's corners overlap by t^2 each, which the wall integral counts twice: the
+    closed form below does the same)."""
+    from ancf_taichi.analyses.thin_walled_section import Solid, polygon_moments
+
+    b, h, t = 0.6, 0.2, 0.01
+    rect = np.array([[b / 2, h / 2], [-b / 2, h / 2], [-b / 2, -h / 2], [b / 2, -h / 2]])
+    assert polygon_moments(rect[::-1]) == pytest.approx(polygon_moments(rect), rel=1e-14)
+    sp = section_properties([Solid(rect + [0.1, 0.0], GLASS, name="fill")])
+    assert sp.EA == pytest.approx(GLASS.E1 * b * h, rel=1e-12)
+    assert sp.centre == pytest.approx([0.1, 0.0], abs=1e-12)
+    assert sp.EI[1, 1] == pytest.approx(GLASS.E1 * b * h ** 3 / 12, rel=1e-12)
+    assert sp.EI[0, 0] == pytest.approx(GLASS.E1 * h * b ** 3 / 12, rel=1e-12)
+    ring = Wall(np.vstack([rect, rect[:1]]), ((CARBON, t, 0.0),), side="left", curvature=np.zeros(4))
+    filled = section_properties([Solid(rect, GLASS, holes=(ring,))])
+    bi, hi = b - 2 * t, h - 2 * t
+    corners = 4 * t * t  # counted twice by the four straight walls
+    assert filled.EA == pytest.approx(GLASS.E1 * (bi * hi - corners), rel=1e-9)
+    I_corners = 4 * t * t * ((h - t) / 2) ** 2 + 4 * t ** 4 / 12
+    assert filled.EI[1, 1] == pytest.approx(GLASS.E1 * (bi * hi ** 3 / 12 - I_corners), rel=1e-9)

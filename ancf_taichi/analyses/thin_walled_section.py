@@ -33,6 +33,12 @@ Integrals (per wall segment, exact in the thickness, the segment straight)
     along the segment (t t^T ds^2 / 12) included; the same with the densities for the mass per length,
     the mass centre and the mass moments of inertia per length. Principal axes from the eigenvectors of
     EI about c. Torsion is not computed.
+
+Solids
+    A filled region (``Solid``: a polygon of one material along the span, e.g. the trailing-edge filler
+    a cross-section code puts into the wedge between the skins) by Green's theorem (exact for the
+    polygon), less the area of the walls it encloses (``holes``: their plies counted with the solid's
+    material and subtracted, so the walls keep their own materials).
 """
 from __future__ import annotations
 
@@ -66,6 +72,9 @@ class Wall:
         Curvature of the reference line at each segment, 1/m, positive where the line turns left; by
         default from the polyline's turning angles.
     name : str
+    max_depth : (n,) array, optional
+        Per segment, the depth (m, from the reference line) beyond which the laminate is cut off (where
+        it would run into the opposite wall: ``"left"`` / ``"right"`` walls only).
     """
 
     points: np.ndarray
@@ -73,6 +82,7 @@ class Wall:
     side: str = "left"
     curvature: np.ndarray | None = None
     name: str = ""
+    max_depth: np.ndarray | None = None
 
     def __post_init__(self):
         if self.side not in SIDES:
@@ -103,6 +113,26 @@ def axial_moduli(plies, rule: str = "laminate") -> np.ndarray:
     return Q[:, 0, :] @ eps
 
 
+def free_depth(points: np.ndarray, normals: np.ndarray, contour: np.ndarray, skip: float = 1e-9) -> np.ndarray:
+    """(m,) distance from each point along its unit normal to the first crossing of the closed polyline
+    ``contour`` (n, 2) (inf where the ray leaves without one); crossings closer than ``skip`` (m) are
+    ignored (the point's own wall)."""
+    A = np.asarray(contour, float)
+    B = np.roll(A, -1, axis=0)
+    e = B - A
+    out = np.full(len(points), np.inf)
+    for i0 in range(0, len(points), 512):
+        P, n = points[i0:i0 + 512, None, :], normals[i0:i0 + 512, None, :]
+        den = n[..., 0] * e[None, :, 1] - n[..., 1] * e[None, :, 0]
+        AP = A[None] - P
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (AP[..., 0] * e[None, :, 1] - AP[..., 1] * e[None, :, 0]) / den
+            u = (AP[..., 0] * n[..., 1] - AP[..., 1] * n[..., 0]) / den
+        ok = (np.abs(den) > 1e-300) & (u >= 0.0) & (u <= 1.0) & (t > skip)
+        out[i0:i0 + 512] = np.where(ok, t, np.inf).min(axis=1)
+    return out
+
+
 def _turning_curvature(p: np.ndarray) -> np.ndarray:
     """(n,) curvature of a polyline's segments from its vertices' turning angles (left turn positive)."""
     d = np.diff(p, axis=0)
@@ -122,7 +152,9 @@ class SectionProperties:
     int E q_i q_j dA (EI[0, 0] resists bending that displaces along y, EI[1, 1] along x);
     ``principal`` the two principal values (ascending) and ``principal_axes`` (2, 2) their unit axes as
     columns (the axis of the strain gradient: a principal value is int E (q . a)^2 dA); ``mass`` kg/m,
-    ``mass_centre``, ``mass_inertia`` (2, 2) kg m about the mass centre (int rho q_i q_j dA).
+    ``mass_centre``, ``mass_inertia`` (2, 2) kg m about the mass centre (int rho q_i q_j dA);
+    ``parts`` each wall's EA and bending tensor about the elastic centre, ``materials`` each ply
+    material's area moments (6,) about the origin: area, int x, int y, int x^2, int x y, int y^2 (m^k).
     """
 
     EA: float
@@ -134,9 +166,56 @@ class SectionProperties:
     mass_centre: np.ndarray
     mass_inertia: np.ndarray
     parts: dict = field(default_factory=dict)
+    materials: dict = field(default_factory=dict)
 
 
-def _wall_moments(w: Wall, rule: str, curvature: bool):
+@dataclass(frozen=True)
+class Solid:
+    """A filled region of one material (fibres along the span), m.
+
+    Parameters
+    ----------
+    polygon : (n, 2) array
+        Its boundary (either sense; the last point joins the first).
+    ply : Ply
+    holes : sequence of Wall
+        Walls inside the polygon whose area is not filled (counted with their own plies elsewhere).
+    name : str
+    """
+
+    polygon: np.ndarray
+    ply: object
+    holes: tuple = ()
+    name: str = ""
+
+
+def polygon_moments(p: np.ndarray) -> np.ndarray:
+    """(6,) area, int x, int y, int x^2, int x y, int y^2 of a simple polygon (Green's theorem), m^k."""
+    p = np.asarray(p, float)
+    x, y = p[:, 0], p[:, 1]
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    c = x * y1 - x1 * y
+    m = np.array([c.sum() / 2.0, ((x + x1) * c).sum() / 6.0, ((y + y1) * c).sum() / 6.0,
+                  ((x * x + x * x1 + x1 * x1) * c).sum() / 12.0,
+                  ((x * y1 + 2 * x * y + 2 * x1 * y1 + x1 * y) * c).sum() / 24.0,
+                  ((y * y + y * y1 + y1 * y1) * c).sum() / 12.0])
+    return m if m[0] >= 0.0 else -m
+
+
+def _solid_moments(sd: Solid, rule: str, curvature: bool, geometry: dict | None = None):
+    E = axial_moduli(((sd.ply, 1.0, 0.0),), rule)[0]
+    geo = polygon_moments(sd.polygon)
+    out = np.stack([E * geo, sd.ply.rho * geo])
+    for w in sd.holes:
+        same = Wall(w.points, tuple((sd.ply, t, 0.0) for _, t, _ in w.plies), w.side, w.curvature, w.name,
+                    w.max_depth)
+        out -= _wall_moments(same, rule, curvature)
+    if geometry is not None:
+        geometry[sd.ply.name] = geometry.get(sd.ply.name, 0.0) + out[1] / sd.ply.rho
+    return out
+
+
+def _wall_moments(w: Wall, rule: str, curvature: bool, geometry: dict | None = None):
     """(E-weighted, rho-weighted) zeroth, first and second area moments of a wall about the origin."""
     p = np.asarray(w.points, float)
     d = np.diff(p, axis=0)
@@ -157,12 +236,14 @@ def _wall_moments(w: Wall, rule: str, curvature: bool):
     if not curvature:
         k = np.zeros_like(k)
     k = np.clip(k, -1.0 / h, 1.0 / h)
+    dmax = (np.full(ds.shape, np.inf) if w.max_depth is None or w.side == "centre"
+            else np.asarray(w.max_depth, float)[keep])
     E = axial_moduli(w.plies, rule)
     out = np.zeros((2, 6))  # rows: E, rho; cols: m0, m1x, m1y, m2xx, m2xy, m2yy
     z = d0
     for (ply, th, _), Ek in zip(w.plies, E):
-        z0, z1 = z, z + th
-        z = z1
+        z0, z1 = np.minimum(z, dmax), np.minimum(z + th, dmax)
+        z = z + th
         i = [(z1 ** m - z0 ** m) / m for m in range(1, 5)]  # int d^(m-1) dd
         a0 = ds * (i[0] - k * i[1])   # int (1 - k d) dd ds
         a1 = ds * (i[1] - k * i[2])   # int d (1 - k d)
@@ -174,6 +255,8 @@ def _wall_moments(w: Wall, rule: str, curvature: bool):
         row = np.array([a0.sum(), *m1.sum(axis=0), m2[0, 0], m2[0, 1], m2[1, 1]])
         out[0] += Ek * row
         out[1] += ply.rho * row
+        if geometry is not None:
+            geometry[ply.name] = geometry.get(ply.name, 0.0) + row
     return out
 
 
@@ -189,7 +272,7 @@ def section_properties(walls, modulus: str = "laminate", curvature: bool = True)
 
     Parameters
     ----------
-    walls : sequence of Wall
+    walls : sequence of Wall or Solid
     modulus : {"laminate", "ply", "restrained"}
         The ply axial modulus rule (:func:`axial_moduli`).
     curvature : bool
@@ -198,12 +281,12 @@ def section_properties(walls, modulus: str = "laminate", curvature: bool = True)
     Returns
     -------
     SectionProperties
-        ``parts`` holds each wall's (by name) EA (N) and its share of the bending tensor about the
-        section's elastic centre (N m^2).
     """
     if not walls:
         raise InputError("a section needs at least one wall")
-    per = [_wall_moments(w, modulus, curvature) for w in walls]
+    geometry: dict = {}
+    per = [_solid_moments(w, modulus, curvature, geometry) if isinstance(w, Solid)
+           else _wall_moments(w, modulus, curvature, geometry) for w in walls]
     tot = np.sum(per, axis=0)
     EA, c, EI = _about_centre(tot[0])
     mass, cm, J = _about_centre(tot[1])
@@ -218,4 +301,5 @@ def section_properties(walls, modulus: str = "laminate", curvature: bool = True)
         prev = parts.get(key)
         parts[key] = {"EA": float(e[0]) + (prev["EA"] if prev else 0.0),
                       "EI": (about + (np.asarray(prev["EI"]) if prev else 0.0)).tolist()}
-    return SectionProperties(float(EA), c, EI, lam, vec, float(mass), cm, J, parts)
+    return SectionProperties(float(EA), c, EI, lam, vec, float(mass), cm, J, parts,
+                             {k: np.asarray(v) for k, v in geometry.items()})

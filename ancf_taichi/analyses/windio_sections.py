@@ -18,7 +18,13 @@ The section at span position s (no mesh, no element, no boundary spreading):
 - webs: straight walls between the web's attachment points, the web laminate centred on the line;
   ``web_attach = "inner"`` (default) ends them at the inner surface of the skin (moved inward along the
   skin's normal by its laminate thickness), ``"outer"`` at the outer mould line (as the ANCF mesh);
-- the ply axial modulus rule ``modulus`` (thin_walled_section.axial_moduli), fibre angle from the span.
+- the ply axial modulus rule ``modulus`` (thin_walled_section.axial_moduli), fibre angle from the span;
+- ``te_filler`` (a material name, default none): the trailing-edge wedge beyond ``te_filler_span``
+  filled with that material from nd = e to the TE and from 1 - e to the TE, e = min(0.05, 0.15 m /
+  chord), closed by a straight line between the two points: what SONATA's windIO converter
+  (SONATA/utl/converter_WT.py, ``span_adhesive = 0.5``, the last segment's filler ``'ud'`` with a
+  glass_uni layup) builds behind a closing web, and which the file's layers do not contain. The
+  skin's plies inside the wedge keep their own materials (they are holes of the filler).
 """
 from __future__ import annotations
 
@@ -27,11 +33,14 @@ import logging
 import numpy as np
 
 from ..errors import InputError
-from .thin_walled_section import Wall, section_properties
+from .thin_walled_section import Solid, Wall, free_depth, section_properties
 
 log = logging.getLogger(__name__)
 
 TE_PANEL_RULES = ("suction", "skins", "none")
+TE_FILLER_SPAN = 0.5  # SONATA's span_adhesive
+TE_FILLER_ND = 0.05   # the wedge's extent in nd: min(TE_FILLER_ND, TE_FILLER_LENGTH / chord)
+TE_FILLER_LENGTH = 0.10  # m: fitted to the glass_uni area of SONATA's section meshes (docs/windio.md); its converter now has 0.15
 WEB_ATTACH = ("inner", "outer")
 EDGE_ND = 1e-9
 
@@ -59,12 +68,17 @@ def _plies(bd, layers, s: float, exclude=()):
 
 
 def windio_section_walls(bd, s: float, surface=None, samples: int = 2400, te_panel: str = "suction",
-                         web_attach: str = "inner", exclude=()) -> tuple[list, dict]:
+                         web_attach: str = "inner", exclude=(), te_filler: str | None = None,
+                         te_filler_span: float = TE_FILLER_SPAN, trim: bool = True) -> tuple[list, dict]:
     """The walls of the blade's section at s in the (u, v) frame (module docstring), m, and a dict with
     the chord, the reference axis offset and the intervals (nd range, layer names).
 
     ``samples`` segments around the whole nd arc (at least 6 per interval); ``exclude`` layer names to
-    leave out (for the diagnostics)."""
+    leave out (for the diagnostics); ``te_filler`` a material of the file filling the TE wedge beyond
+    ``te_filler_span`` (module docstring); ``trim``: each skin ply is cut off at half the free depth
+    along the inward normal to the opposite side of the outer mould line (where the two sides'
+    laminates would overlap near a sharp TE or in a thin tip section they meet in the middle instead;
+    False lets them overlap, each counted in full)."""
     from ..geometry.windio_mesh import BladeSurface
 
     if te_panel not in TE_PANEL_RULES:
@@ -86,12 +100,20 @@ def windio_section_walls(bd, s: float, surface=None, samples: int = 2400, te_pan
         return (x1 * y2 - y1 * x2) / (x1 * x1 + y1 * y1) ** 1.5 / c
 
     cuts = {0.0, 1.0}
+    fill = None
+    if te_filler is not None:
+        if te_filler not in bd.materials:
+            raise InputError(f"te_filler = {te_filler!r} is not a material of the file {sorted(bd.materials)}")
+        if s > te_filler_span:
+            fill = min(TE_FILLER_ND, TE_FILLER_LENGTH / c)
+            cuts.update((fill, 1.0 - fill))
     for ly in bd.layers:
         if ly.web is None and ly.start_nd_arc is not None and float(ly.thickness(s)) > 0.0:
             cuts.update(float(np.clip(f(s), 0.0, 1.0)) for f in (ly.start_nd_arc, ly.end_nd_arc))
     cuts = np.array(sorted(cuts))
     cuts = cuts[np.concatenate([[True], np.diff(cuts) > 1e-12])]
-    walls, intervals = [], []
+    walls, intervals, holes = [], [], []
+    contour = uv(np.linspace(0.0, 1.0, 4001))  # closed through the TE gap
     for a, b in zip(cuts[:-1], cuts[1:]):
         layers = [ly for ly in shell_layers_at(bd, s, 0.5 * (a + b)) if ly.name not in exclude]
         intervals.append({"nd": (float(a), float(b)), "layers": [ly.name for ly in layers]})
@@ -99,8 +121,17 @@ def windio_section_walls(bd, s: float, surface=None, samples: int = 2400, te_pan
             continue
         n = max(6, int(np.ceil(samples * (b - a))))
         nd = np.linspace(a, b, n + 1)
-        walls.append(Wall(uv(nd), _plies(bd, layers, s), "left", kappa(0.5 * (nd[1:] + nd[:-1])),
-                          name=_region_name(layers)))
+        pts = uv(nd)
+        depth = None
+        if trim:
+            mid = 0.5 * (pts[1:] + pts[:-1])
+            d = np.diff(pts, axis=0)
+            nrm = np.column_stack([-d[:, 1], d[:, 0]]) / np.hypot(d[:, 0], d[:, 1])[:, None]
+            depth = 0.5 * free_depth(mid, nrm, contour, skip=1e-6 * c)
+        walls.append(Wall(pts, _plies(bd, layers, s), "left", kappa(0.5 * (nd[1:] + nd[:-1])),
+                          name=_region_name(layers), max_depth=depth))
+        if fill is not None and (b <= fill + 1e-12 or a >= 1.0 - fill - 1e-12):
+            holes.append(walls[-1])
     gap = uv(np.array([1.0, 0.0]))
     if te_panel != "none" and np.hypot(*(gap[1] - gap[0])) > 1e-6:
         ss = shell_layers_at(bd, s, EDGE_ND)
@@ -110,6 +141,12 @@ def windio_section_walls(bd, s: float, surface=None, samples: int = 2400, te_pan
         plies = _plies(bd, ss, s, exclude)
         if plies:
             walls.append(Wall(gap, plies, "left", np.zeros(1), name="te_panel"))
+            holes.append(walls[-1])
+    if fill is not None:
+        from ..materials.windio_layup import windio_ply
+
+        poly = np.vstack([uv(np.linspace(fill, 0.0, 200)), uv(np.linspace(1.0, 1.0 - fill, 200))])
+        walls.append(Solid(poly, windio_ply(bd.materials[te_filler]), tuple(holes), name="te_filler"))
     for web in bd.webs:
         layers = [ly for ly in bd.layers if ly.web == web.name and float(ly.thickness(s)) > 0.0
                   and ly.name not in exclude]
@@ -123,7 +160,8 @@ def windio_section_walls(bd, s: float, surface=None, samples: int = 2400, te_pan
             depth = [sum(float(ly.thickness(s)) for ly in shell_layers_at(bd, s, x)) for x in nd]
             p = p + inward * np.asarray(depth)[:, None]
         walls.append(Wall(p, _plies(bd, layers, s), "centre", np.zeros(1), name=web.name))
-    return walls, {"s": float(s), "chord": c, "offset_y": oy, "offset_x": ox, "intervals": intervals}
+    return walls, {"s": float(s), "chord": c, "offset_y": oy, "offset_x": ox, "intervals": intervals,
+                   "te_filler_nd": fill}
 
 
 def _region_name(layers) -> str:
@@ -170,4 +208,4 @@ def windio_section(bd, s: float, surface=None, modulus: str = "laminate", curvat
             "i_flap": float(sp.mass_inertia[1, 1]), "i_edge": float(sp.mass_inertia[0, 0]),
             "edge_by_region": {k: float(np.asarray(v["EI"])[0, 0]) for k, v in sp.parts.items()},
             "flap_by_region": {k: float(np.asarray(v["EI"])[1, 1]) for k, v in sp.parts.items()},
-            "info": info, "walls": walls}
+            "materials": {k: v.copy() for k, v in sp.materials.items()}, "info": info, "walls": walls}
