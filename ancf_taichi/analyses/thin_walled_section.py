@@ -113,10 +113,13 @@ def axial_moduli(plies, rule: str = "laminate") -> np.ndarray:
     return Q[:, 0, :] @ eps
 
 
-def free_depth(points: np.ndarray, normals: np.ndarray, contour: np.ndarray, skip: float = 1e-9) -> np.ndarray:
+def free_depth(points: np.ndarray, normals: np.ndarray, contour: np.ndarray, skip: float = 1e-9,
+               point_param=None, contour_param=None, window: float = 0.0) -> np.ndarray:
     """(m,) distance from each point along its unit normal to the first crossing of the closed polyline
     ``contour`` (n, 2) (inf where the ray leaves without one); crossings closer than ``skip`` (m) are
-    ignored (the point's own wall)."""
+    ignored, and so are the contour segments whose parameter (``contour_param`` (n,), at their first
+    point) lies within ``window`` of the point's (``point_param`` (m,)): the point's own wall, which a
+    polyline of other vertices crosses close by."""
     A = np.asarray(contour, float)
     B = np.roll(A, -1, axis=0)
     e = B - A
@@ -129,6 +132,8 @@ def free_depth(points: np.ndarray, normals: np.ndarray, contour: np.ndarray, ski
             t = (AP[..., 0] * e[None, :, 1] - AP[..., 1] * e[None, :, 0]) / den
             u = (AP[..., 0] * n[..., 1] - AP[..., 1] * n[..., 0]) / den
         ok = (np.abs(den) > 1e-300) & (u >= 0.0) & (u <= 1.0) & (t > skip)
+        if window > 0.0:
+            ok &= np.abs(np.asarray(contour_param)[None, :] - np.asarray(point_param)[i0:i0 + 512, None]) >= window
         out[i0:i0 + 512] = np.where(ok, t, np.inf).min(axis=1)
     return out
 

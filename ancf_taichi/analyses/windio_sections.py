@@ -39,6 +39,7 @@ log = logging.getLogger(__name__)
 
 TE_PANEL_RULES = ("suction", "skins", "none")
 TE_FILLER_SPAN = 0.5  # SONATA's span_adhesive
+TRIM_WINDOW = 0.01  # nd: the own wall's stretch of the contour that a trimming ray ignores
 TE_FILLER_ND = 0.05   # the wedge's extent in nd: min(TE_FILLER_ND, TE_FILLER_LENGTH / chord)
 TE_FILLER_LENGTH = 0.10  # m: fitted to the glass_uni area of SONATA's section meshes (docs/windio.md); its converter now has 0.15
 WEB_ATTACH = ("inner", "outer")
@@ -113,7 +114,8 @@ def windio_section_walls(bd, s: float, surface=None, samples: int = 2400, te_pan
     cuts = np.array(sorted(cuts))
     cuts = cuts[np.concatenate([[True], np.diff(cuts) > 1e-12])]
     walls, intervals, holes = [], [], []
-    contour = uv(np.linspace(0.0, 1.0, 4001))  # closed through the TE gap
+    contour_nd = np.linspace(0.0, 1.0, 4001)
+    contour = uv(contour_nd)  # closed through the TE gap
     for a, b in zip(cuts[:-1], cuts[1:]):
         layers = [ly for ly in shell_layers_at(bd, s, 0.5 * (a + b)) if ly.name not in exclude]
         intervals.append({"nd": (float(a), float(b)), "layers": [ly.name for ly in layers]})
@@ -127,7 +129,8 @@ def windio_section_walls(bd, s: float, surface=None, samples: int = 2400, te_pan
             mid = 0.5 * (pts[1:] + pts[:-1])
             d = np.diff(pts, axis=0)
             nrm = np.column_stack([-d[:, 1], d[:, 0]]) / np.hypot(d[:, 0], d[:, 1])[:, None]
-            depth = 0.5 * free_depth(mid, nrm, contour, skip=1e-6 * c)
+            depth = 0.5 * free_depth(mid, nrm, contour, skip=1e-6 * c, point_param=0.5 * (nd[1:] + nd[:-1]),
+                                     contour_param=contour_nd, window=TRIM_WINDOW)
         walls.append(Wall(pts, _plies(bd, layers, s), "left", kappa(0.5 * (nd[1:] + nd[:-1])),
                           name=_region_name(layers), max_depth=depth))
         if fill is not None and (b <= fill + 1e-12 or a >= 1.0 - fill - 1e-12):
@@ -209,3 +212,38 @@ def windio_section(bd, s: float, surface=None, modulus: str = "laminate", curvat
             "edge_by_region": {k: float(np.asarray(v["EI"])[0, 0]) for k, v in sp.parts.items()},
             "flap_by_region": {k: float(np.asarray(v["EI"])[1, 1]) for k, v in sp.parts.items()},
             "materials": {k: v.copy() for k, v in sp.materials.items()}, "info": info, "walls": walls}
+
+
+def thin_walled_elastic(bd, grid=None, surface=None, mass: str = "file", **section_kw):
+    """The blade's ElasticProperties with the stiffness of :func:`windio_section` at each station of
+    ``grid`` (default: the file's stiffness grid), for beam_reference.blade_beam: K33 = EA, the bending
+    block about the elastic centre (K55 = EI_flap, K44 = EI_edge, K45 = -EI_fe, the sign of
+    beam_reference.section_bending), no extension-bending coupling (the condensation removes it anyway),
+    shear and torsion (K11, K22, K66) from the file. ``mass = "file"`` keeps the file's mass per length
+    (the beams then differ in stiffness only), ``"section"`` takes the section's (and its grid)."""
+    from dataclasses import replace
+
+    from ..geometry.windio_mesh import BladeSurface
+
+    ep = bd.elastic
+    if ep is None:
+        raise InputError(f"geometry.file = '{bd.source}': the blade has no elastic_properties")
+    if mass not in ("file", "section"):
+        raise InputError(f"mass = {mass!r} is not one of ['file', 'section']")
+    surface = surface or BladeSurface(bd)
+    grid = np.asarray(ep.stiffness_grid if grid is None else grid, float)
+    K = np.zeros((grid.size, 6, 6))
+    m = np.zeros(grid.size)
+    for i, s in enumerate(grid):
+        sec = windio_section(bd, float(s), surface, **section_kw)
+        for j in (0, 1, 5):
+            K[i, j, j] = np.interp(s, ep.stiffness_grid, ep.stiffness[:, j, j])
+        K[i, 2, 2] = sec["EA"]
+        K[i, 4, 4], K[i, 3, 3] = sec["D"][0, 0], sec["D"][1, 1]
+        K[i, 3, 4] = K[i, 4, 3] = -sec["D"][0, 1]
+        m[i] = sec["mass"]
+    out = replace(ep, stiffness_grid=grid, stiffness=K)
+    if mass == "section":
+        z = np.zeros_like(m)
+        out = replace(out, inertia_grid=grid, mass=m, cm_x=z, cm_y=z, i_edge=z, i_flap=z, i_plr=z, i_cp=z)
+    return out
