@@ -121,6 +121,7 @@ class GeometryConfig:
     min_width_ratio: float = 0.7  # each region keeps this fraction of its mean width along the span
     thickness_at: str = "mean"  # layer thickness averaged over the element's span, or at its "centre"
     te_panel_layers: str = "suction"  # a flatback TE panel: the suction-side TE stack, or the TE-to-TE "skins"
+    te_filler: str = "none"  # or a material of the file: the TE filler of the file's 6x6 (docs/windio.md)
     laminate_curvature: bool = True  # plies' area scaled by (1 + kappa z) (materials/windio_layup.py)
     isotropic_fallback: bool = False  # a file without internal structure: the [material] shell
 
@@ -198,7 +199,7 @@ class GeometryConfig:
                                  element_size=self.element_size, elements_per_web=self.elements_per_web,
                                  webs=self.webs, te_min_width=self.te_min_width, min_gap=self.min_gap,
                                  min_width_ratio=self.min_width_ratio, thickness_at=self.thickness_at,
-                                 te_panel_layers=self.te_panel_layers)
+                                 te_panel_layers=self.te_panel_layers, te_filler=self.te_filler)
 
     def _check_windio(self) -> None:
         """kind = 'windio': the file (resolved, not read: that happens once, in build_mesh) and the mesh

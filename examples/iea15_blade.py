@@ -31,13 +31,15 @@ TURBINES = {"iea15": ("IEA-15-240-RWT", "IEA 15-MW"), "iea22": ("IEA-22-280-RWT"
 log = logging.getLogger("iea_blade")
 
 
-def run_one(sections: int, around: int, out: Path, turbine: str = "iea15") -> dict:
+def run_one(sections: int, around: int, out: Path, turbine: str = "iea15", te_filler: str | None = None) -> dict:
     from ancf_taichi.analyses.common import build_model
     from ancf_taichi.analyses.modes import compute_modes
     from ancf_taichi.analyses.windio_checks import beam_comparison, mass_report, mode_labels
 
     case = Case.load(CASES / f"{turbine}_blade.toml")
     g = dict(case.geometry.__dict__, sections=sections, elements_around=around)
+    if te_filler is not None:
+        g["te_filler"] = te_filler
     case = Case.from_dict({"name": f"{turbine}_{sections}x{around}", "geometry": g,
                            "solver": {"kind": "modes", "n_modes": 6},
                            "output": {"dir": str(out / f"{turbine}_{sections}x{around}"), "plots": False,
@@ -63,6 +65,7 @@ def main(argv=None) -> int:
     p.add_argument("--grid", default="20x32,30x32,40x32,60x32,40x24,40x48",
                    help="comma-separated SECTIONSxAROUND resolutions")
     p.add_argument("--from-json", help="replot a previous <turbine>_convergence.json")
+    p.add_argument("--te-filler", default=None, help="geometry.te_filler (e.g. glass_uni; the case's otherwise)")
     a = p.parse_args(argv)
     tag = a.turbine
     file, title = TURBINES[tag]
@@ -78,7 +81,7 @@ def main(argv=None) -> int:
         rows = []
         for item in a.grid.split(","):
             ns, na = (int(v) for v in item.lower().split("x"))
-            rows.append(run_one(ns, na, out / "runs", tag))
+            rows.append(run_one(ns, na, out / "runs", tag, a.te_filler))
             log.info("%d x %d: %s Hz", ns, na, np.round(rows[-1]["frequencies_hz"], 4))
         (out / f"{tag}_convergence.json").write_text(json.dumps({"rows": rows}, indent=1))
     from ancf_taichi.analyses.beam_reference import blade_beam

@@ -55,7 +55,16 @@ def ancf_sections(bd, sections: int, around: int, stations):
     return out, replace(ep, stiffness_grid=rows, stiffness=K)
 
 
-def run(turbine: str, ancf: str | None, samples: int = 1200) -> dict:
+def glass_ud(bd) -> str:
+    """The file's unidirectional glass (glass_uni in the 15-MW file, glass_uniax in the 22-MW one): the
+    filler material of SONATA's converter."""
+    hits = [m for m in bd.materials if m.lower().startswith("glass_uni")]
+    if not hits:
+        raise SystemExit(f"no glass_uni* material in {sorted(bd.materials)}: give --te-filler")
+    return hits[0]
+
+
+def run(turbine: str, ancf: str | None, samples: int = 1200, filler: str | None = None) -> dict:
     from ancf_taichi.analyses.beam_reference import blade_beam, gravity_tip_deflection
     from ancf_taichi.analyses.windio_sections import file_section, thin_walled_elastic, windio_section
     from ancf_taichi.geometry.windio_blade import load_blade
@@ -63,13 +72,14 @@ def run(turbine: str, ancf: str | None, samples: int = 1200) -> dict:
 
     bd = load_blade(TURBINES[turbine])
     surf = BladeSurface(bd)
+    filler = filler or glass_ud(bd)
     stations = [float(s) for s in bd.elastic.stiffness_grid if s < 0.999]
     rows = []
     t0 = time.perf_counter()
     for s in stations:
         f = file_section(bd, s)
         bare = windio_section(bd, s, surf, samples=samples)
-        fill = windio_section(bd, s, surf, samples=samples, te_filler="glass_uni")
+        fill = windio_section(bd, s, surf, samples=samples, te_filler=filler)
         row = {"s": s, "file": {"EA": f["EA"], "flap": f["D"][0, 0], "edge": f["D"][1, 1],
                                 "principal": f["principal"].tolist(), "mass": f["mass"],
                                 "cm_y": float(f["mass_centre"][1])}}
@@ -79,7 +89,7 @@ def run(turbine: str, ancf: str | None, samples: int = 1200) -> dict:
                         "edge_by_region": t["edge_by_region"]}
         rows.append(row)
     log.info("sections: %.1f s", time.perf_counter() - t0)
-    out = {"turbine": TURBINES[turbine], "rows": rows, "samples": samples}
+    out = {"turbine": TURBINES[turbine], "rows": rows, "samples": samples, "te_filler": filler}
     ancf_elastic = None
     if ancf:
         ns, na = (int(v) for v in ancf.lower().split("x"))
@@ -95,7 +105,7 @@ def run(turbine: str, ancf: str | None, samples: int = 1200) -> dict:
     beams = {}
     gravity = {"flapwise (g along -x)": (-G, 0.0, 0.0), "edgewise (g along +y)": (0.0, G, 0.0)}
     sets = [("file", bd), ("layers", replace(bd, elastic=thin_walled_elastic(bd, surface=surf, samples=samples))),
-            ("filler", replace(bd, elastic=thin_walled_elastic(bd, surface=surf, samples=samples, te_filler="glass_uni")))]
+            ("filler", replace(bd, elastic=thin_walled_elastic(bd, surface=surf, samples=samples, te_filler=filler)))]
     if ancf_elastic is not None:
         sets.append((f"ANCF {ancf} rows", replace(bd, elastic=ancf_elastic)))
     for key, b in sets:
@@ -182,12 +192,13 @@ def main(argv=None) -> int:
     p.add_argument("--turbine", choices=sorted(TURBINES), default="iea15")
     p.add_argument("--ancf", default="30x24", help="SECTIONSxAROUND of the ANCF mesh to compare ('' for none)")
     p.add_argument("--samples", type=int, default=1200, help="wall segments around a section")
+    p.add_argument("--te-filler", default=None, help="the filler's material (default: the file's glass_uni*)")
     p.add_argument("--out", default="results/figures")
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    res = run(a.turbine, a.ancf or None, a.samples)
+    res = run(a.turbine, a.ancf or None, a.samples, a.te_filler)
     md = table(res)
     (out / f"{a.turbine}_section_stiffness.md").write_text(md + "\n")
     (out / f"{a.turbine}_section_stiffness.json").write_text(json.dumps(res, indent=1, default=float))

@@ -47,7 +47,7 @@ def load_cases(q_line: float):
              (-q_line, 0.0, 0.0))]
 
 
-def run(turbine: str, sections: int, around: int, q_line: float = 1.0e3) -> dict:
+def run(turbine: str, sections: int, around: int, q_line: float = 1.0e3, te_filler: str | None = None) -> dict:
     from ancf_taichi.analyses.beam_reference import gravity_tip_deflection, static_tip_deflection
     from ancf_taichi.analyses.common import build_model
     from ancf_taichi.analyses.static import run_static
@@ -56,6 +56,8 @@ def run(turbine: str, sections: int, around: int, q_line: float = 1.0e3) -> dict
     base = Case.load(CASES / f"{turbine}_blade.toml")
     tmp = Path(tempfile.mkdtemp(prefix="windio_static_"))
     g = dict(base.geometry.__dict__, sections=sections, elements_around=around)
+    if te_filler is not None:
+        g["te_filler"] = te_filler
     case = Case.from_dict({"name": f"{turbine}_static", "geometry": g, "solver": {"kind": "static", "linear": True},
                            "output": {"dir": str(tmp), "plots": False, "vtk": False}})
     model, _ = build_model(case)
@@ -102,13 +104,14 @@ def main(argv=None) -> int:
     p.add_argument("--turbine", choices=["iea15", "iea22"], default="iea15")
     p.add_argument("--grid", default="30x24", help="SECTIONSxAROUND")
     p.add_argument("--out", default="results")
+    p.add_argument("--te-filler", default=None, help="geometry.te_filler (e.g. glass_uni; the case's otherwise)")
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     from ancf_taichi.runtime import init_taichi
 
     init_taichi("cpu", "f64")
     ns, na = (int(v) for v in a.grid.lower().split("x"))
-    res = run(a.turbine, ns, na)
+    res = run(a.turbine, ns, na, te_filler=a.te_filler)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{a.turbine}_static.json").write_text(json.dumps(res, indent=1))

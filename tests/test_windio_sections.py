@@ -53,3 +53,33 @@ def test_outboard_edgewise_gap_is_the_te_filler(blade):
         windio_section(bd, 0.9, surf, te_filler="unobtainium")
     with pytest.raises(InputError, match="te_panel"):
         windio_section(bd, 0.9, surf, te_panel="both")
+
+
+def test_ancf_te_filler_option(blade):
+    """geometry.te_filler puts the filler on the skin elements near the TE beyond 50 % span: the mesh's
+    edgewise EI in the row nearest s = 0.85 (0.825 at 20 sections) rises from under 90 % of the file's by
+    more than a fifth (the filler smeared over the coarse TE elements overshoots there: 1.17), the
+    flapwise EI moves by under 3 %, inboard rows are untouched; an unknown material is a one-line error
+    naming the key."""
+    from ancf_taichi.analyses.windio_checks import section_stiffness
+    from ancf_taichi.analyses.windio_sections import file_section
+    from ancf_taichi.geometry.windio_mesh import WindioMeshOptions, windio_mesh
+    from ancf_taichi.materials.windio_layup import windio_skin
+
+    bd, _ = blade
+    out = {}
+    for fill in ("none", "glass_uni"):
+        mesh = windio_mesh(bd, WindioMeshOptions(sections=20, elements_around=24, te_filler=fill))
+        skin = windio_skin(mesh, bd)
+        out[fill] = [section_stiffness(mesh, skin, s) for s in (0.3, 0.85)]
+    for k, s in enumerate((0.3, 0.85)):
+        f = file_section(bd, out["none"][k]["s"])
+        p0, p1 = (np.linalg.eigvalsh(np.asarray(out[x][k]["EI_root"])) for x in ("none", "glass_uni"))
+        if s < 0.5:
+            assert p1 == pytest.approx(p0, rel=1e-12)
+        else:
+            assert p0[1] / f["principal"][1] < 0.9
+            assert 1.2 * p0[1] < p1[1] < 1.3 * f["principal"][1]
+            assert p1[0] == pytest.approx(p0[0], rel=0.03)
+    with pytest.raises(InputError, match="geometry.te_filler"):
+        windio_skin(windio_mesh(bd, WindioMeshOptions(sections=4, elements_around=16, te_filler="unobtainium")), bd)

@@ -247,3 +247,44 @@ def thin_walled_elastic(bd, grid=None, surface=None, mass: str = "file", **secti
         z = np.zeros_like(m)
         out = replace(out, inertia_grid=grid, mass=m, cm_x=z, cm_y=z, i_edge=z, i_flap=z, i_plr=z, i_cp=z)
     return out
+
+
+def te_filler_depth(bd, s: float, nd, surface=None) -> np.ndarray:
+    """(n,) thickness (m) of the TE filler under the skin at the arc positions ``nd`` of the section at s:
+    the cavity from the laminate's inner surface to the middle of the section (half the free depth
+    along the inward normal less the file's laminate thickness there, not negative), inside the filler's
+    extent nd < e or nd > 1 - e beyond ``TE_FILLER_SPAN`` (module docstring), 0 elsewhere. Filled from
+    both sides to the middle, this is the wedge behind SONATA's closing web (the Solid of
+    :func:`windio_section_walls`, to within its closing line)."""
+    from ..geometry.windio_mesh import BladeSurface
+
+    nd = np.atleast_1d(np.asarray(nd, float))
+    out = np.zeros(nd.shape)
+    if s <= TE_FILLER_SPAN:
+        return out
+    surface = surface or BladeSurface(bd)
+    cv = surface.curve(s)
+    c = float(surface.chord(s))
+    e = min(TE_FILLER_ND, TE_FILLER_LENGTH / c)
+    inside = (nd < e) | (nd > 1.0 - e)
+    if not np.any(inside):
+        return out
+    grid = np.linspace(0.0, 1.0, 4001)
+    contour = c * cv.points(grid)
+    p = c * cv.points(nd[inside])
+    t = cv.tangent(nd[inside])
+    n = np.column_stack([-t[:, 1], t[:, 0]]) / np.hypot(t[:, 0], t[:, 1])[:, None]
+    free = free_depth(p, n, contour, skip=1e-6 * c, point_param=nd[inside], contour_param=grid, window=TRIM_WINDOW)
+    lam = np.array([sum(float(ly.thickness(s)) for ly in shell_layers_at(bd, s, x)) for x in nd[inside]])
+    out[inside] = np.maximum(0.0, np.where(np.isfinite(free), 0.5 * free, 0.0) - lam)
+    return out
+
+
+def te_filler_area(bd, s: float, nd0: float, nd1: float, surface=None, samples: int = 41) -> float:
+    """Area (m^2) of :func:`te_filler_depth` over the skin from nd0 to nd1 at s (trapezoid in arc length)."""
+    from ..geometry.windio_mesh import BladeSurface
+
+    surface = surface or BladeSurface(bd)
+    nd = np.linspace(nd0, nd1, samples)
+    ds = float(surface.chord(s)) * surface.curve(s).arc_length * (nd[1] - nd[0])
+    return float(np.trapezoid(te_filler_depth(bd, s, nd, surface), dx=ds))

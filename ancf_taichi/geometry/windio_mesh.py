@@ -75,6 +75,7 @@ class WindioMeshOptions:
     min_width_ratio: float = MIN_WIDTH_RATIO  # smallest interval width along the span / its mean
     thickness_at: str = "mean"  # or "centre": layer thickness averaged over the element span / at its centre
     te_panel_layers: str = "suction"  # or "skins": a flatback TE panel's stack (materials/windio_layup.py)
+    te_filler: str = "none"  # or a material of the file: SONATA's TE filler as a ply (materials/windio_layup.py)
 
     def __post_init__(self):
         check_int("geometry.sections", self.sections, 1, 2000)
@@ -87,6 +88,8 @@ class WindioMeshOptions:
             check_range("geometry.element_size", self.element_size, 0.0, 1e3, lo_open=True)
         if self.thickness_at not in ("centre", "mean"):
             raise InputError(f"geometry.thickness_at = {self.thickness_at!r} is not one of ['centre', 'mean']")
+        if not isinstance(self.te_filler, str) or not self.te_filler:
+            raise InputError(f"geometry.te_filler = {self.te_filler!r} must be 'none' or the name of a material of the file")
         if self.te_panel_layers not in ("suction", "skins"):
             raise InputError(f"geometry.te_panel_layers = {self.te_panel_layers!r} is not one of "
                              "['suction', 'skins']")

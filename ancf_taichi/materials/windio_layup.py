@@ -25,6 +25,13 @@ span centre ``s`` and have non-zero thickness there:
   the 15-MW blade (gaps up to 11 cm) the reinforcement there is worth 3 % of the first edgewise
   frequency, which the file's 6x6 supports (docs/windio.md). The webs take their own layers.
 
+- ``te_filler`` (a material of the file, default ``"none"``): the trailing-edge filler that SONATA's
+  windIO converter adds beyond 50 % span and the file's 6x6 contain (docs/windio.md, "The file's layup
+  integrated over the file's section"), as one more ply, innermost, on the skin elements near the TE:
+  its thickness is the filler's area under the element (analyses/windio_sections.te_filler_area: the
+  cavity from the laminate's inner surface to the middle of the section within the filler's extent)
+  over the element's width; a panel cut into the skin takes the area of the strips it replaces.
+
 Materials: orthotropic (E, G, nu as [1, 2, 3], [12, 13, 23], [12, 13, 23]) become orthotropic plies
 (E1, E2, G12, nu12 used by the thin-shell energy), isotropic ones isotropic plies.
 """
@@ -77,6 +84,10 @@ def element_laminates(mesh, bd, thickness_at: str = "mean") -> list[Laminate]:
     kp, part, s_el, nd_el = info["keypoints"], info["part"], info["element_s"], info["element_nd"]
     layers = {ly.name: ly for ly in bd.layers}
     web_names = info["part_names"][2:]
+    filler = getattr(kp.opt, "te_filler", "none")
+    if filler != "none" and filler not in bd.materials:
+        raise InputError(f"geometry.te_filler = {filler!r} is not 'none' or a material of the file "
+                         f"{sorted(bd.materials)}")
     plies: dict = {}
     cache: dict = {}
     half = 0.5 * mesh.size[:, 1] / bd.length  # half the span extent of each element, in s
@@ -109,6 +120,10 @@ def element_laminates(mesh, bd, thickness_at: str = "mean") -> list[Laminate]:
             t = _span_thickness(ly, s0, s1, thickness_at)
             if t > 0.0:
                 stack.append((ly.material, round(t, 12), round(float(ly.fiber_orientation(s)), 9)))
+        if filler != "none" and p <= 1:
+            t = _filler_thickness(mesh, bd, e, s, p)
+            if t > 1e-6:
+                stack.append((filler, round(t, 9), 0.0))
         if not stack:
             raise InputError(f"element {e} ({where}, span s = {s:.4f}) has no layer of non-zero thickness "
                              "in the file: the blade's structure leaves a hole there")
@@ -126,6 +141,33 @@ def element_laminates(mesh, bd, thickness_at: str = "mean") -> list[Laminate]:
             cache[key] = lam
         out.append(lam)
     return out
+
+
+def _filler_thickness(mesh, bd, e: int, s: float, part: int) -> float:
+    """The TE filler's smeared thickness (m) on skin element ``e`` (part 0) or the TE panel (part 1) at
+    its span centre s (module docstring)."""
+    from ..analyses.windio_sections import TE_FILLER_ND, TE_FILLER_SPAN, te_filler_area
+
+    if s <= TE_FILLER_SPAN:
+        return 0.0
+    info = mesh.info
+    kp, surface = info["keypoints"], info["surface"]
+    width_nd = float(surface.chord(s)) * surface.curve(s).arc_length
+    if part == 1:
+        delta = kp.surface.te_cut(s, kp.opt.te_min_width)
+        if delta <= 0.0:
+            return 0.0
+        area = te_filler_area(bd, s, 0.0, delta, surface) + te_filler_area(bd, s, 1.0 - delta, 1.0, surface)
+        panel = float(np.hypot(*np.subtract(*surface.curve(s).points([delta, 1.0 - delta])))) * float(surface.chord(s))
+        return area / max(panel, 1e-12)
+    nd = float(info["element_nd"][e])
+    if TE_FILLER_ND < nd < 1.0 - TE_FILLER_ND:
+        return 0.0
+    cols = np.sort(kp.columns(s))
+    nd0, nd1 = float(cols[cols <= nd + 1e-12].max()), float(cols[cols >= nd - 1e-12].min())
+    if nd1 - nd0 <= 0.0:
+        return 0.0
+    return te_filler_area(bd, s, nd0, nd1, surface) / ((nd1 - nd0) * width_nd)
 
 
 def element_areas(mesh, gauss: int = 4) -> np.ndarray:
