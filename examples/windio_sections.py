@@ -160,7 +160,8 @@ def figure(res: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     s = np.array([r["s"] for r in res["rows"]])
-    fig, ax = plt.subplots(1, 4, figsize=(19, 4.2), sharex=True)
+    n = 4 if "ancf" in res["rows"][0] else 3
+    fig, ax = plt.subplots(1, n, figsize=(4.75 * n, 4.2), sharex=True)
     for i, (key, lab) in enumerate((("edge", "EI_edge"), ("flap", "EI_flap"), ("mass", "mass per length"))):
         f = np.array([r["file"][key] for r in res["rows"]])
         ax[i].plot(s, [r["layers"][key] / fv for r, fv in zip(res["rows"], f)], "o-", label="file's layers (thin-walled)")
@@ -181,7 +182,7 @@ def figure(res: dict, path: Path) -> None:
         a.axhline(1.0, color="k", lw=0.8)
         a.set_xlabel("span position s")
         a.grid(alpha=0.3)
-    fig.suptitle(f"{res['turbine']}: sections against the file's elastic_properties (SONATA/ANBA4)")
+    fig.suptitle(f"{res['turbine']}: sections against the file's elastic_properties")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -194,11 +195,13 @@ def main(argv=None) -> int:
     p.add_argument("--samples", type=int, default=1200, help="wall segments around a section")
     p.add_argument("--te-filler", default=None, help="the filler's material (default: the file's glass_uni*)")
     p.add_argument("--out", default="results/figures")
+    p.add_argument("--from-json", help="redraw the table and figure of a previous <turbine>_section_stiffness.json")
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    res = run(a.turbine, a.ancf or None, a.samples, a.te_filler)
+    res = (json.loads(Path(a.from_json).read_text()) if a.from_json
+           else run(a.turbine, a.ancf or None, a.samples, a.te_filler))
     md = table(res)
     (out / f"{a.turbine}_section_stiffness.md").write_text(md + "\n")
     (out / f"{a.turbine}_section_stiffness.json").write_text(json.dumps(res, indent=1, default=float))
