@@ -64,7 +64,8 @@ def glass_ud(bd) -> str:
     return hits[0]
 
 
-def run(turbine: str, ancf: str | None, samples: int = 1200, filler: str | None = None) -> dict:
+def run(turbine: str, ancf: str | None, samples: int = 1200, filler: str | None = None,
+        shear: bool = False) -> dict:
     from ancf_taichi.analyses.beam_reference import blade_beam, gravity_tip_deflection
     from ancf_taichi.analyses.windio_sections import file_section, thin_walled_elastic, windio_section
     from ancf_taichi.geometry.windio_blade import load_blade
@@ -87,6 +88,16 @@ def run(turbine: str, ancf: str | None, samples: int = 1200, filler: str | None 
             row[key] = {"EA": t["EA"], "flap": t["D"][0, 0], "edge": t["D"][1, 1], "principal": t["principal"].tolist(),
                         "mass": t["mass"], "cm_y": float(t["mass_centre"][1]),
                         "edge_by_region": t["edge_by_region"]}
+        if shear:
+            from ancf_taichi.analyses.thin_walled_section import shear_stiffness
+            from ancf_taichi.analyses.windio_sections import windio_section_walls
+
+            S = shear_stiffness(windio_section_walls(bd, s, surf, samples=samples)[0])["S"]
+            K = bd.elastic.stiffness
+            g = bd.elastic.stiffness_grid
+            # (u, v) = (y_s, x_s): S[0, 0] edgewise against K22, S[1, 1] flapwise against K11
+            row["shear"] = {"edge": float(S[0, 0]), "flap": float(S[1, 1]),
+                            "file_K22": float(np.interp(s, g, K[:, 1, 1])), "file_K11": float(np.interp(s, g, K[:, 0, 0]))}
         rows.append(row)
     log.info("sections: %.1f s", time.perf_counter() - t0)
     out = {"turbine": TURBINES[turbine], "rows": rows, "samples": samples, "te_filler": filler}
@@ -144,6 +155,13 @@ def table(res: dict) -> str:
                      f"{q(b['flap'], f['flap'])} | {q(a['edge'], f['edge'])} | {q(b['edge'], f['edge'])} | "
                      f"{q(a['mass'], f['mass'])} | {q(b['mass'], f['mass'])} | "
                      f"{f['cm_y']:.3f} / {a['cm_y']:.3f} / {b['cm_y']:.3f} | {anc} |")
+    if "shear" in res["rows"][0]:
+        lines += ["", "| s | GA_edge layers (thin-walled shear flow) / file K22 | GA_flap layers / file K11 | file K22 (N) | file K11 (N) |",
+                  "|---|---|---|---|---|"]
+        for r in res["rows"]:
+            h = r["shear"]
+            lines.append(f"| {r['s']:.3f} | {h['edge'] / h['file_K22']:.3f} | {h['flap'] / h['file_K11']:.3f} | "
+                         f"{h['file_K22']:.3e} | {h['file_K11']:.3e} |")
     lines += ["", "| beam from | " + " | ".join(f"f{i + 1}" for i in range(6)) + " | flapwise tip u_x (m) | edgewise tip u_y (m) |",
               "|" + "---|" * 9]
     for k, v in res["beams"].items():
@@ -196,12 +214,13 @@ def main(argv=None) -> int:
     p.add_argument("--te-filler", default=None, help="the filler's material (default: the file's glass_uni*)")
     p.add_argument("--out", default="results/figures")
     p.add_argument("--from-json", help="redraw the table and figure of a previous <turbine>_section_stiffness.json")
+    p.add_argument("--shear", action="store_true", help="also the layers' shear stiffness by thin-walled shear flow")
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     res = (json.loads(Path(a.from_json).read_text()) if a.from_json
-           else run(a.turbine, a.ancf or None, a.samples, a.te_filler))
+           else run(a.turbine, a.ancf or None, a.samples, a.te_filler, a.shear))
     md = table(res)
     (out / f"{a.turbine}_section_stiffness.md").write_text(md + "\n")
     (out / f"{a.turbine}_section_stiffness.json").write_text(json.dumps(res, indent=1, default=float))

@@ -124,3 +124,40 @@ def test_solid_polygon_with_a_wall_hole():
     assert filled.EA == pytest.approx(GLASS.E1 * (bi * hi - corners), rel=1e-9)
     I_corners = 4 * t * t * ((h - t) / 2) ** 2 + 4 * t ** 4 / 12
     assert filled.EI[1, 1] == pytest.approx(GLASS.E1 * (bi * hi ** 3 / 12 - I_corners), rel=1e-9)
+
+
+def test_shear_stiffness_of_a_thin_tube_and_a_box():
+    """A thin circular tube of one isotropic ply: GA = G pi R t (the shear flow q = V sin(theta) / (pi R)),
+    shear centre at the centre; a thin rectangular box b x h of one ply: the closed-form flows give
+    GA_y = 1 / (integral q^2 ds / (G t)) for V along y (h the height), checked here against the formula
+    for a box of equal wall thickness, and a mid web (two cells) stiffens it."""
+    from ancf_taichi.analyses.thin_walled_section import shear_stiffness
+
+    iso = Ply.isotropic(70e9, 0.3, 2700.0, name="al")
+    G = 70e9 / 2.6
+    R, t = 1.0, 1e-3
+    sp_ = shear_stiffness([Wall(circle(R, 2000), ((iso, t, 0.0),), side="centre" if False else "left")])
+    # the ply laid inward changes the radius by t/2: compare with the mean radius
+    Rm = R - t / 2
+    assert np.diag(sp_["S"]) == pytest.approx([G * np.pi * Rm * t] * 2, rel=2e-3)
+    assert sp_["shear_centre"] == pytest.approx([0.0, 0.0], abs=1e-6)
+    assert np.abs(sp_["resultant"]) == pytest.approx(np.eye(2), abs=2e-3)  # the flows carry the unit loads
+    # box: flanges b (along x) at y = +-h/2, webs h; thin walls of the same t; V along y
+    b, h = 1.0, 0.5
+    box = np.array([[b / 2, h / 2], [-b / 2, h / 2], [-b / 2, -h / 2], [b / 2, -h / 2], [b / 2, h / 2]])
+    n = 400
+    poly = np.vstack([box[i] + np.linspace(0, 1, n, endpoint=False)[:, None] * (box[i + 1] - box[i]) for i in range(4)]
+                     + [box[-1:]])
+    one = shear_stiffness([Wall(poly, ((iso, t, 0.0),), side="left", curvature=np.zeros(len(poly) - 1))])
+    # closed form (thin walls, t << b, h): I = t h^2 (3 b + h) / 6 ... flows by symmetry, q = 0 at the
+    # flanges' middles: flange q(s) = V t (h/2) s / I, web q(y) = V t [h b / 4 + (h^2/4 - y^2) / 2] / I
+    I = t * h ** 2 * (3 * b + h) / 6.0
+    s = np.linspace(0.0, b / 2, 20001)
+    qf = t * (h / 2) * s / I
+    y = np.linspace(-h / 2, h / 2, 20001)
+    qw = t * (h * b / 4 + (h * h / 4 - y * y) / 2) / I
+    U2 = (4 * np.trapezoid(qf ** 2, s) + 2 * np.trapezoid(qw ** 2, y)) / (G * t)
+    assert one["S"][1, 1] == pytest.approx(1.0 / U2, rel=1e-2)
+    web = Wall(np.array([[0.0, -h / 2], [0.0, h / 2]]), ((iso, t, 0.0),), side="centre")
+    two = shear_stiffness([Wall(poly, ((iso, t, 0.0),), side="left", curvature=np.zeros(len(poly) - 1)), web])
+    assert two["S"][1, 1] > 1.2 * one["S"][1, 1]

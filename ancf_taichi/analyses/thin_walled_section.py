@@ -308,3 +308,100 @@ def section_properties(walls, modulus: str = "laminate", curvature: bool = True)
                       "EI": (about + (np.asarray(prev["EI"]) if prev else 0.0)).tolist()}
     return SectionProperties(float(EA), c, EI, lam, vec, float(mass), cm, J, parts,
                              {k: np.asarray(v) for k, v in geometry.items()})
+
+
+def _membrane_shear(plies) -> float:
+    """A66* = 1 / (A^-1)_33 of the plies' laminate (N/m): the in-plane shear stiffness per unit width
+    with the axial and hoop resultants free."""
+    A = sum(t * p.Qbar(a) for p, t, a in plies)
+    return float(1.0 / np.linalg.inv(A)[2, 2])
+
+
+def shear_stiffness(walls, modulus: str = "laminate", curvature: bool = True, web_segments: int = 40,
+                    props: SectionProperties | None = None) -> dict:
+    """Transverse shear stiffness (2, 2) of a thin-walled multi-cell section, N, by the shear flows of
+    the walls (Solids are left out): for a shear force V, the axial force gradient of each wall segment is
+    EA_seg (q_seg - c)^T EI^-1 V (bending theory), the segments' flows balance it at every vertex, and
+    among all balanced flows the section takes the one of least complementary energy
+    U = sum q^2 ds / (2 A66*) (which makes every cell's twist zero: V through the shear centre); the
+    flexibility is F_ij = d^2 U / dV_i dV_j and the stiffness S = F^-1, in the walls' frame.
+
+    Walls meet where their end points coincide (to 1e-6 of the section's size); a centred wall (a web)
+    is subdivided into ``web_segments`` and its ends joined to the nearest vertex of the other walls.
+    Returns ``{"S": (2, 2), "shear_centre": (2,), "flows": per-load (n_seg,) arrays, "resultant": (2, 2)
+    the flows' force for each unit load (a check: +-identity)}``.
+    """
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    props = props or section_properties(walls, modulus, curvature)
+    pts, segs, EAq, comp = [], [], [], []
+    wall_list = [w for w in walls if isinstance(w, Wall)]
+    scale = max(np.ptp(np.concatenate([np.asarray(w.points) for w in wall_list]), axis=0))
+    tol = 1e-6 * scale
+
+    def vertex(p, snap=False):
+        P = np.asarray(pts) if pts else np.zeros((0, 2))
+        if P.size:
+            d = np.hypot(*(P - p).T)
+            if snap or d.min() <= tol:
+                return int(np.argmin(d))
+        pts.append(np.asarray(p, float))
+        return len(pts) - 1
+
+    order = sorted(range(len(wall_list)), key=lambda i: wall_list[i].side == "centre")
+    for i in order:
+        w = wall_list[i]
+        p = np.asarray(w.points, float)
+        if w.side == "centre":
+            p = p[0] + np.linspace(0.0, 1.0, web_segments + 1)[:, None] * (p[-1] - p[0])
+        # E-weighted area and centroid of each segment: a one-segment wall per segment
+        ids = [vertex(p[0], snap=w.side == "centre")]
+        ids += [vertex(x) for x in p[1:-1]]
+        ids.append(vertex(p[-1], snap=w.side == "centre"))
+        g66 = _membrane_shear(w.plies)
+        for k in range(p.shape[0] - 1):
+            ds = float(np.hypot(*(p[k + 1] - p[k])))
+            if ds <= 0.0 or ids[k] == ids[k + 1]:
+                continue
+            kap = None if w.curvature is None else np.asarray([np.asarray(w.curvature, float)[min(k, len(w.curvature) - 1)]])
+            dm = None if w.max_depth is None else np.asarray([np.asarray(w.max_depth, float)[min(k, len(w.max_depth) - 1)]])
+            m = _wall_moments(Wall(p[k:k + 2], w.plies, w.side, kap, "", dm), modulus, curvature)[0]
+            segs.append((ids[k], ids[k + 1]))
+            EAq.append(np.array([m[1], m[2]]) - m[0] * props.centre)  # EA_seg (q_seg - c)
+            comp.append(ds / g66)
+    segs, EAq, comp = np.asarray(segs), np.asarray(EAq), np.asarray(comp)
+    n_v, n_s = len(pts), len(segs)
+    # flow q_j runs from segs[j, 0] to segs[j, 1]; at a vertex: sum(in) - sum(out) + source = 0, the
+    # source half of each adjacent segment's axial force gradient
+    rows = np.concatenate([segs[:, 1], segs[:, 0]])
+    B = sp.csr_matrix((np.concatenate([np.ones(n_s), -np.ones(n_s)]), (rows, np.tile(np.arange(n_s), 2))),
+                      shape=(n_v, n_s))
+    EIinv = np.linalg.inv(props.EI)
+    W = sp.diags(comp)
+    # one vertex balance is redundant (the sources sum to zero): drop the last
+    Bk = B[:-1]
+    KKT = sp.bmat([[W, Bk.T], [Bk, None]], format="csc")
+    lu = spla.splu(KKT)
+    flows, F = [], np.zeros((2, 2))
+    for j in range(2):
+        V = np.zeros(2)
+        V[j] = 1.0
+        grad = EAq @ (EIinv @ V)  # (n_s,) axial force gradient of each segment per unit V
+        src = np.zeros(n_v)
+        np.add.at(src, segs[:, 0], 0.5 * grad)
+        np.add.at(src, segs[:, 1], 0.5 * grad)
+        sol = lu.solve(np.concatenate([np.zeros(n_s), -src[:-1]]))
+        flows.append(sol[:n_s])
+    for a in range(2):
+        for b in range(2):
+            F[a, b] = float(np.sum(flows[a] * flows[b] * comp))
+    P = np.asarray(pts)
+    mid = 0.5 * (P[segs[:, 0]] + P[segs[:, 1]])
+    tang = P[segs[:, 1]] - P[segs[:, 0]]
+    # shear centre: the point about which the flows of V_j have no moment: moment of q about the origin
+    mom = [float(np.sum(fl * (mid[:, 0] * tang[:, 1] - mid[:, 1] * tang[:, 0]))) for fl in flows]
+    # a force V_x = 1 at (x0, y0) has moment -y0 about the origin, V_y = 1 has +x0
+    centre = np.array([mom[1], -mom[0]])
+    resultant = np.array([np.sum(fl[:, None] * tang, axis=0) for fl in flows])  # rows: the unit loads
+    return {"S": np.linalg.inv(F), "shear_centre": centre, "flows": flows, "resultant": resultant}
