@@ -122,6 +122,7 @@ class GeometryConfig:
     min_width_thickness: float = 0.0  # > 0: no region or TE panel narrower than this times the thickest laminate
     thickness_at: str = "mean"  # layer thickness averaged over the element's span, or at its "centre"
     te_panel_layers: str = "suction"  # a flatback TE panel: the suction-side TE stack, or the TE-to-TE "skins"
+    te_filler: str = "none"  # or a material of the file: the TE filler of the file's 6x6 (docs/windio.md)
     laminate_curvature: bool = True  # plies' area scaled by (1 + kappa z) (materials/windio_layup.py)
     isotropic_fallback: bool = False  # a file without internal structure: the [material] shell
 
@@ -200,7 +201,7 @@ class GeometryConfig:
                                  webs=self.webs, te_min_width=self.te_min_width, min_gap=self.min_gap,
                                  min_width_ratio=self.min_width_ratio,
                                  min_width_thickness=self.min_width_thickness, thickness_at=self.thickness_at,
-                                 te_panel_layers=self.te_panel_layers)
+                                 te_panel_layers=self.te_panel_layers, te_filler=self.te_filler)
 
     def _check_windio(self) -> None:
         """kind = 'windio': the file (resolved, not read: that happens once, in build_mesh) and the mesh
