@@ -436,7 +436,7 @@ class SolverConfig:
     fixed_step: bool = False
     rayleigh: tuple = (0.0, 0.0)
     safety: float = 0.9
-    checkpoint_every: int | None = None  # steps between checkpoints; None: the integrator's own default
+    checkpoint_every: int | None = None  # steps between checkpoints; None: every 10 s of wall time
 
     def __post_init__(self):
         check_choice("solver.kind", self.kind, ("static", "modes", "transient"))

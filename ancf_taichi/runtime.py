@@ -39,8 +39,7 @@ def init_taichi(arch: str = "cpu", precision: str = "f64", **kwargs):
     got = ti.lang.impl.current_cfg().arch
     if arch != "cpu" and got in (ti.x64, ti.arm64):
         log.warning("arch = %r: no such device here, Taichi runs on the CPU (%s) instead", arch, got.name)
-    _memoise_source_positions()
-    _memoise_function_sources()
+    prepare_front_end()
     _STATE["key"] = key
     log.info("taichi initialised: arch=%s precision=%s", arch, precision)
     return ti
@@ -49,6 +48,62 @@ def init_taichi(arch: str = "cpu", precision: str = "f64", **kwargs):
 def taichi_settings():
     """The (arch, precision) Taichi was initialised with, or None."""
     return _STATE.get("key")
+
+
+def install_front_end_hook() -> None:
+    """Patch Taichi's kernel_impl (:func:`_memoise_function_sources`) the moment it is imported.
+
+    ``import taichi`` decorates Taichi's own math library (about 90 ``ti.func``), and each decorator runs
+    the class-body test (``inspect.getframeinfo``, which walks every loaded module) before any module of
+    this package could patch it: a fifth of a fresh process's start-up. An import hook on
+    ``taichi.lang.kernel_impl`` patches it right after that module runs, before the decorators. Called
+    once from ``ancf_taichi/__init__``; does nothing when Taichi is already imported.
+    """
+    import importlib.machinery  # (not importlib.abc: it pulls in importlib.resources, 0.1 s)
+    import sys
+
+    name = "taichi.lang.kernel_impl"
+    if name in sys.modules or any(getattr(f, "_ancf_hook", False) for f in sys.meta_path):
+        return
+
+    class _Hook:  # a meta path finder (find_spec is the whole protocol)
+        _ancf_hook = True
+
+        def find_spec(self, fullname, path, target=None):
+            if fullname != name:
+                return None
+            spec = importlib.machinery.PathFinder.find_spec(fullname, path)
+            if spec is None or spec.loader is None or not hasattr(spec.loader, "exec_module"):
+                return spec
+            run = spec.loader.exec_module
+
+            def exec_module(module):
+                run(module)
+                try:
+                    sys.meta_path.remove(self)
+                except ValueError:  # pragma: no cover
+                    pass
+                try:
+                    _memoise_function_sources(module)
+                except Exception:  # pragma: no cover - another Taichi layout: leave it alone
+                    log.debug("front-end hook: kernel_impl not patched", exc_info=True)
+
+            spec.loader.exec_module = exec_module
+            return spec
+
+    sys.meta_path.insert(0, _Hook())
+
+
+def prepare_front_end() -> None:
+    """Memoise the parts of Taichi's Python front end that repeat the same work (below); idempotent.
+
+    Called by the kernel modules right after ``import taichi`` (their decorators run the class-body test
+    at import, before any ``ti.init``: 93 ``inspect.getframeinfo`` calls, each walking every loaded
+    module, were a quarter of a fresh process's start-up while the patch waited for ``init_taichi``) and
+    again by :func:`init_taichi`. It patches Python functions of Taichi only; no ``ti.init``.
+    """
+    _memoise_source_positions()
+    _memoise_function_sources()
 
 
 def _memoise_source_positions() -> None:
@@ -84,7 +139,7 @@ def _memoise_source_positions() -> None:
     ASTTransformerContext.get_pos_info = get_pos_info
 
 
-def _memoise_function_sources() -> None:
+def _memoise_function_sources(kernel_impl=None) -> None:
     """Read each Taichi function's source once per process, not at every call site the front end expands.
 
     Taichi 1.7's front end fetches, re-wraps and dedents a ``ti.func``'s source (``inspect`` walks every
@@ -103,10 +158,11 @@ def _memoise_function_sources() -> None:
     import textwrap
     import types
 
-    try:
-        from taichi.lang import kernel_impl
-    except ImportError:  # pragma: no cover - another Taichi layout: leave it alone
-        return
+    if kernel_impl is None:
+        try:
+            from taichi.lang import kernel_impl
+        except ImportError:  # pragma: no cover - another Taichi layout: leave it alone
+            return
     if getattr(kernel_impl, "_ancf_memoised", False):
         return
     needed = ("getsourcefile", "getsourcelines", "textwrap", "_inside_class", "_KERNEL_CLASS_STACKFRAME_STMT_RES")

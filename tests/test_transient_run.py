@@ -112,8 +112,10 @@ def test_interrupted_then_resumed_run_equals_the_uninterrupted_one(tmp_path, mon
     calls = []
 
     def interrupting(self, t, q, v, a):
+        # from the k_stop-th output on, at the first one with a checkpoint behind it and an output
+        # recorded since (so that the interrupt comes between two checkpoints whatever the step sequence)
         calls.append(t)
-        if len(calls) == k_stop:
+        if len(calls) >= k_stop and self.state is not None and len(calls) - 1 > self.n_state:
             raise KeyboardInterrupt
         return observe(self, t, q, v, a)
 
@@ -122,11 +124,11 @@ def test_interrupted_then_resumed_run_equals_the_uninterrupted_one(tmp_path, mon
     stopped = tr.run_transient(make(out), progress=False, model=model)
     monkeypatch.setattr(tr.Recorder, "observe", observe)
     assert stopped["status"] == "interrupted" and "--resume" in stopped["message"]
-    assert stopped["n_outputs"] == k_stop - 1
+    assert stopped["n_outputs"] == len(calls) - 1 >= k_stop - 1
     files = check_readable(out)
     assert files["summary"]["status"] == "interrupted"
     ck = files["checkpoint"]
-    assert int(ck["next_output"]) < k_stop - 1  # the interrupt came between two checkpoints
+    assert int(ck["next_output"]) < len(calls) - 1  # the interrupt came between two checkpoints
 
     resumed = tr.run_transient(make(out), resume=True, progress=False, model=model)
     assert resumed["status"] == "ok"

@@ -303,8 +303,10 @@ def run_transient(case, *, resume: bool = False, progress: bool = True, model=No
         stats = integrator.integrate(system, model.q0, v0, s.t_end, times, rec.observe,
                                      state=state, checkpoint=rec.checkpoint, progress=bar)
     except KeyboardInterrupt:
-        status, message = "interrupted", "interrupted by the user: results so far are written; " \
-                                         "--resume continues from the last checkpoint"
+        status, message = "interrupted", "interrupted by the user: results so far are written; " + (
+            f"--resume continues from the last checkpoint (t = {rec.t_saved:.6g} s)" if rec.t_saved is not None
+            else "no checkpoint was due yet (every 10 s of wall time, or solver.checkpoint_every steps), "
+                 "so --resume has none to continue from")
     except SolverError as exc:
         status, message = "failed", str(exc)
     except OutputError as exc:  # disk full, folder gone read-only: every file there is still complete

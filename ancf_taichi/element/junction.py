@@ -36,6 +36,10 @@ import logging
 import numpy as np
 import taichi as ti
 
+from ..runtime import prepare_front_end
+
+prepare_front_end()  # before the decorators below: they run Taichi's class-body test at import
+
 from ..errors import InputError, check_int, check_positive
 from ..launch import BoundLaunch, load_into
 from .quadrature import SIDES, gauss_1d

@@ -43,6 +43,10 @@ import time
 import numpy as np
 import taichi as ti
 
+from ..runtime import prepare_front_end
+
+prepare_front_end()  # before the decorators below: they run Taichi's class-body test at import
+
 from ..errors import InputError, check_choice, check_int
 from ..launch import BoundLaunch, bound_launch_available, load_into
 from .constitutive import ShellSection, covariant_stiffness, section_of_material

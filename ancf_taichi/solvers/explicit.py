@@ -31,12 +31,21 @@ import scipy.sparse.linalg as spla
 
 from ..errors import InputError, SolverError, check_int, check_positive, check_range
 from .hht import (
-    STATE_VERSION, Energy, check_initial, check_state, check_times, emit_outputs, mass_factor,
+    STATE_VERSION, CheckpointClock, Energy, check_initial, check_state, check_times, emit_outputs, mass_factor,
 )
 from .linalg import SPDFactor
 from .system import check_system, rayleigh_damping
 
 log = logging.getLogger(__name__)
+
+
+def _strain_energy_at(system, set_time, q, t):
+    """U(q) at time t, evaluated when the energy balance is read (hht.Energy)."""
+    def U():
+        if set_time is not None:
+            set_time(t)
+        return system.strain_energy(q)
+    return U
 
 _COUNTERS = ("steps", "force_evaluations", "tangent_evaluations", "outputs")
 
@@ -79,20 +88,22 @@ class CentralDifference:
     safety : fraction of the stable step (default 0.8).
     h_max : upper bound on the automatic step (s), e.g. ``solver.h_max``.
     rayleigh : (a_R, b_R) of ``C = a_R M + b_R K(q0)``.
-    checkpoint_every : call ``checkpoint`` every this many steps (and at the end).
+    checkpoint_every : call ``checkpoint`` every this many steps (and at the end); None (the default):
+        by wall time (:class:`~ancf_taichi.solvers.hht.CheckpointClock`).
     """
 
     name = "central_difference"
 
     def __init__(self, h: float | None = None, *, safety: float = 0.8, h_max: float | None = None,
-                 rayleigh=(0.0, 0.0), checkpoint_every: int = 1000):
+                 rayleigh=(0.0, 0.0), checkpoint_every: int | None = None):
         self.h = None if h is None else check_positive("h", h)
         self.safety = check_range("safety", safety, 0.0, 1.0, lo_open=True)
         self.h_max = None if h_max is None else check_positive("solver.h_max", h_max)
         if not isinstance(rayleigh, (list, tuple)) or len(rayleigh) != 2:
             raise InputError(f"solver.rayleigh = {rayleigh!r} must be a list of 2 numbers")
         self.rayleigh = tuple(check_range(f"solver.rayleigh[{i}]", r, 0.0, None) for i, r in enumerate(rayleigh))
-        self.checkpoint_every = check_int("checkpoint_every", checkpoint_every, 1)
+        self.checkpoint_every = None if checkpoint_every is None else check_int("checkpoint_every",
+                                                                                checkpoint_every, 1)
 
     @classmethod
     def from_config(cls, cfg, **overrides) -> "CentralDifference":
@@ -145,6 +156,7 @@ class CentralDifference:
         Mf = mass_factor(system, M)
         C = rayleigh_damping(system, *self.rayleigh)
         count = dict.fromkeys(_COUNTERS, 0)
+        clock = CheckpointClock(self.checkpoint_every)
 
         set_time = getattr(system, "set_time", None)  # optional: time-dependent constraints
 
@@ -244,7 +256,7 @@ class CentralDifference:
                 raise SolverError(msg)
             dW = 0.5 * float((Qe + Qe1) @ (q1 - q))
             dD = 0.5 * dt * (dpow(v) + dpow(v1))
-            energy.update(0.5 * float(v1 @ (M @ v1)), float(system.strain_energy(q1)), dW, dD)
+            energy.update(0.5 * float(v1 @ (M @ v1)), _strain_energy_at(system, set_time, q1, t1), dW, dD)
             before = next_out
             next_out = emit_outputs(times, next_out, t, t1, q, v, a, q1, v1, a1, observer)
             count["outputs"] += next_out - before
@@ -252,7 +264,7 @@ class CentralDifference:
             count["steps"] += 1
             if progress is not None:
                 progress(t, dt)
-            if checkpoint is not None and (count["steps"] % self.checkpoint_every == 0 or t >= t_end):
+            if checkpoint is not None and clock.due(count["steps"], t >= t_end):
                 checkpoint(as_state())
         stats = {"integrator": self.name, "t": t}
         stats.update(count)

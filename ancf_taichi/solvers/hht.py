@@ -26,6 +26,8 @@ solved for a1 by modified Newton with the iteration matrix
   and, for the first iteration, ``eta = max(eta_prev, uround)^0.8`` from the previous step. Where h
   cannot shrink (fixed steps, h_min) the rate is taken over two iterations, no verdict is taken on the
   first ratio, and a failed step is retried once with Newton proper (tangent at every iterate).
+* End-of-step force: ``Q(q1)`` linearised from the last evaluated iterate, ``Q(q1 - dq) - K_J dq - C dv``
+  (the last correction is below the Newton tolerance), instead of one more force call per step.
 * Local error: the Newmark-family estimate of the displacement error
   ``e = (beta - 1/6) h^2 (a1 - a0)`` (the h^3 q''' term of the truncation error), filtered by
   ``J^-1 M`` (which leaves the resolved modes alone and suppresses the unresolved stiff ones), in the
@@ -55,6 +57,8 @@ from .system import check_system, rayleigh_damping
 log = logging.getLogger(__name__)
 
 UROUND = np.finfo(float).eps
+#: wall time between checkpoints where no step count is given (``checkpoint_every``)
+CHECKPOINT_SECONDS = 10.0
 STATE_VERSION = 1
 
 _COUNTERS = (
@@ -66,6 +70,27 @@ _COUNTERS = (
 # --------------------------------------------------------------------------------------------------
 # shared by the HHT and the explicit integrators
 # --------------------------------------------------------------------------------------------------
+
+
+class CheckpointClock:
+    """When to checkpoint: every ``every`` steps, or (``every`` None) every ``seconds`` of wall time from
+    the start; always at the end (and, the integrators' own rule, before a SolverError). A short run
+    writes its state once, not every 100 steps (each checkpoint rewrites the growing histories with an
+    fsync: 81 writes were a tenth of the default run); a long one loses at most ``seconds`` of work to a
+    crash (Ctrl-C keeps everything: the run flushes on KeyboardInterrupt)."""
+
+    def __init__(self, every: int | None, seconds: float = CHECKPOINT_SECONDS):
+        self.every, self.seconds = every, seconds
+        self.last = _time.perf_counter()
+
+    def due(self, steps: int, at_end: bool) -> bool:
+        if self.every is not None:
+            return at_end or steps % self.every == 0
+        now = _time.perf_counter()
+        if at_end or now - self.last >= self.seconds:
+            self.last = now
+            return True
+        return False
 
 
 def output_grid(t0: float, t_end: float, dt_output: float) -> np.ndarray:
@@ -197,15 +222,32 @@ def check_state(state, integrator: str, n: int) -> None:
 
 
 class Energy:
-    """Running energy balance ``T + U + D + E_num = T0 + U0 + W``."""
+    """Running energy balance ``T + U + D + E_num = T0 + U0 + W``.
+
+    W and D are sums over the steps; T and U are functions of the state, so :meth:`update` may pass U
+    as a callable that is evaluated only when U is read (a checkpoint, the report): the strain energy is
+    a kernel launch that most steps do not need.
+    """
 
     def __init__(self, T0=0.0, U0=0.0, W=0.0, D=0.0, T=None, U=None):
         self.T0, self.U0, self.W, self.D = float(T0), float(U0), float(W), float(D)
         self.T = self.T0 if T is None else float(T)
-        self.U = self.U0 if U is None else float(U)
+        self._U = self.U0 if U is None else float(U)
+        self._U_of = None
+
+    @property
+    def U(self) -> float:
+        if self._U_of is not None:
+            self._U, self._U_of = float(self._U_of()), None
+        return self._U
 
     def update(self, T, U, dW, dD):
-        self.T, self.U = float(T), float(U)
+        """T (J), U (J, or a callable returning it), the step's external work dW and dissipation dD."""
+        self.T = float(T)
+        if callable(U):
+            self._U_of = U
+        else:
+            self._U, self._U_of = float(U), None
         self.W += float(dW)
         self.D += float(dD)
 
@@ -249,7 +291,8 @@ class HHTAlpha:
     newton_kappa : Newton stopping threshold relative to the error tolerance.
     refresh_iterations : a step needing this many iterations refreshes K for the next step.
     refactor_ratio : re-factorise J with the old K when ``|h / h_J - 1|`` exceeds this.
-    checkpoint_every : call ``checkpoint`` every this many accepted steps (and at the end).
+    checkpoint_every : call ``checkpoint`` every this many accepted steps (and at the end); None (the
+        default): every :data:`CHECKPOINT_SECONDS` of wall time.
     """
 
     name = "hht"
@@ -270,7 +313,7 @@ class HHTAlpha:
         newton_kappa: float = 0.01,
         refresh_iterations: int = 4,
         refactor_ratio: float = 0.2,
-        checkpoint_every: int = 100,
+        checkpoint_every: int | None = None,
     ):
         self.alpha = check_range("solver.alpha", alpha, -1.0 / 3.0, 0.0)
         self.rtol = check_positive("solver.rtol", rtol)
@@ -294,7 +337,8 @@ class HHTAlpha:
         self.newton_kappa = check_positive("newton_kappa", newton_kappa)
         self.refresh_iterations = check_int("refresh_iterations", refresh_iterations, 1, 100)
         self.refactor_ratio = check_range("refactor_ratio", refactor_ratio, 0.0, None)
-        self.checkpoint_every = check_int("checkpoint_every", checkpoint_every, 1)
+        self.checkpoint_every = None if checkpoint_every is None else check_int("checkpoint_every",
+                                                                                checkpoint_every, 1)
         a = self.alpha
         self.beta = (1.0 - a) ** 2 / 4.0
         self.gamma = (1.0 - 2.0 * a) / 2.0
@@ -389,6 +433,7 @@ class _HHTRun:
         self.times = times
         self.observer = observer
         self.checkpoint = checkpoint
+        self.clock = CheckpointClock(method.checkpoint_every)
         self.progress = progress
         self.count = dict.fromkeys(_COUNTERS, 0)
         # iteration matrix: K_J (tangent), h_J (step it was factorised for), its factor
@@ -410,6 +455,14 @@ class _HHTRun:
         if self.C is not None:
             Q = Q - self.C @ v
         return Q, qe
+
+    def strain_energy_at(self, q, t):
+        """U(q) at time t, evaluated when the energy balance is read (see :class:`Energy`)."""
+        def U():
+            if self.set_time is not None:
+                self.set_time(t)
+            return self.s.strain_energy(q)
+        return U
 
     def kinetic(self, v):
         return 0.5 * float(v @ (self.M @ v))
@@ -546,7 +599,7 @@ class _HHTRun:
         for k in range(m.max_newton):
             q1 = q_base + (be * h * h) * a1
             v1 = v_base + (ga * h) * a1
-            Q1, _ = self.forces(q1, v1, t1)
+            Q1, Qe1 = self.forces(q1, v1, t1)
             R = self.M @ a1 - (1.0 + al) * Q1 + al * self.Q
             rn = float(np.linalg.norm(R))
             if not np.isfinite(rn):
@@ -587,7 +640,14 @@ class _HHTRun:
                 self.eta = eta
                 q1 = q_base + (be * h * h) * a1
                 v1 = v_base + (ga * h) * a1
-                return True, (a1, q1, v1), dict(iterations=k + 1, theta=theta_max, residual=rn)
+                # the force at the accepted iterate, linearised from the last evaluated one: Q(q1) =
+                # Q(q1 - dq) - K dq - C dv with the iteration matrix's K (a correction below the Newton
+                # tolerance); saves the end-of-step force call, a third of the calls of a converged step
+                dQ = self.K_J @ ((be * h * h) * da)
+                if self.C is not None:
+                    dQ = dQ + self.C @ ((ga * h) * da)
+                return True, (a1, q1, v1), dict(iterations=k + 1, theta=theta_max, residual=rn,
+                                                forces=(Q1 - dQ, Qe1))
         return False, None, dict(
             reason=f"no convergence in {m.max_newton} iterations", residual=rn, iterations=m.max_newton
         )
@@ -665,16 +725,14 @@ class _HHTRun:
                 self.h = h_next
             if self.progress is not None:
                 self.progress(self.t, h)
-            if self.checkpoint is not None and (
-                self.count["steps"] % m.checkpoint_every == 0 or self.t >= t_end
-            ):
+            if self.checkpoint is not None and self.clock.due(self.count["steps"], self.t >= t_end):
                 self.checkpoint(self.as_state())
 
     def accept(self, h, t1, a1, q1, v1, info):
-        Q1, Qe1 = self.forces(q1, v1, t1)
+        Q1, Qe1 = info["forces"] if "forces" in info else self.forces(q1, v1, t1)
         dW = 0.5 * float((self.Qe + Qe1) @ (q1 - self.q))
         dD = 0.5 * h * (self.damping_power(self.v) + self.damping_power(v1))
-        self.energy.update(self.kinetic(v1), float(self.s.strain_energy(q1)), dW, dD)
+        self.energy.update(self.kinetic(v1), self.strain_energy_at(q1, t1), dW, dD)
         t_old, q_old, v_old, a_old = self.t, self.q, self.v, self.a
         self.t, self.q, self.v, self.a, self.Q, self.Qe = t1, q1, v1, a1, Q1, Qe1
         self.K_fresh = False
