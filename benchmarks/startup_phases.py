@@ -22,6 +22,8 @@ def mark(what: str) -> None:
     print(f"{time.perf_counter() - T0:7.3f} s  {what}", flush=True)
 
 
+import ancf_taichi  # noqa: E402,F401  (as the CLI: the package first; it installs the front-end hook)
+
 import numpy as np  # noqa: E402,F401
 
 mark("numpy")
