@@ -30,7 +30,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import InputError, SolverError, check_int, check_positive, check_range
-from .hht import (
+from .integration import (
     STATE_VERSION, CheckpointClock, Energy, check_initial, check_state, check_times, emit_outputs, mass_factor,
 )
 from .linalg import SPDFactor
@@ -40,7 +40,7 @@ log = logging.getLogger(__name__)
 
 
 def _strain_energy_at(system, set_time, q, t):
-    """U(q) at time t, evaluated when the energy balance is read (hht.Energy)."""
+    """U(q) at time t, evaluated when the energy balance is read (integration.Energy)."""
     def U():
         if set_time is not None:
             set_time(t)
@@ -89,7 +89,7 @@ class CentralDifference:
     h_max : upper bound on the automatic step (s), e.g. ``solver.h_max``.
     rayleigh : (a_R, b_R) of ``C = a_R M + b_R K(q0)``.
     checkpoint_every : call ``checkpoint`` every this many steps (and at the end); None (the default):
-        by wall time (:class:`~ancf_taichi.solvers.hht.CheckpointClock`).
+        by wall time (:class:`~ancf_taichi.solvers.integration.CheckpointClock`).
     """
 
     name = "central_difference"
