@@ -106,3 +106,22 @@ def geom():
 
     return types.SimpleNamespace(cylinder=cylinder_mesh, sphere=sphere_mesh, saddle=saddle_mesh,
                                  rigid_motion=rigid_motion, rotation=rotation)
+
+
+def uniform_blade(EI_flap, EI_edge, GA_flap=1e12, GA_edge=1e12, m=2.0, L=20.0, twist_deg=0.0):
+    """A fake windIO blade description carrying only what the cross-check beams read: the 6x6 diagonal
+    (K11, K22 shear, K44 edgewise, K55 flapwise bending), the mass per length and the twist."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from ancf_taichi.geometry.windio_blade import Distribution, ElasticProperties
+
+    K = np.zeros((2, 6, 6))
+    for i, v in enumerate([GA_flap, GA_edge, 1e12, EI_edge, EI_flap, 1e12]):
+        K[:, i, i] = v
+    g = np.array([0.0, 1.0])
+    z = np.zeros(2)
+    ep = ElasticProperties(g, K, g, np.full(2, m), z, z, z, z, z, z)
+    return SimpleNamespace(elastic=ep, length=L, twist=Distribution(g, np.full(2, twist_deg)),
+                           turbine="uniform", source="")

@@ -1,32 +1,19 @@
 """The Timoshenko cross-check beam (analyses/timoshenko_beam.py): a uniform cantilever's tip under a
 uniform load, q L^4 / (8 EI) + q L^2 / (2 GA), in both planes with a twist; its Euler-Bernoulli limit
 against the analytic cantilever frequencies and against beam_reference.blade_beam on the IEA-15 file."""
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 
 from ancf_taichi.analyses.timoshenko_beam import timoshenko_gravity_tip, timoshenko_modes
-from ancf_taichi.geometry.windio_blade import Distribution, ElasticProperties
+from conftest import uniform_blade
 
 BETA_L = np.array([1.875104069, 4.694091133, 7.854757438])
-
-
-def uniform_blade(EI_flap, EI_edge, GA_flap, GA_edge, m=2.0, L=20.0, twist_deg=0.0):
-    K = np.zeros((2, 6, 6))
-    for i, v in enumerate([GA_flap, GA_edge, 1e12, EI_edge, EI_flap, 1e12]):
-        K[:, i, i] = v
-    g = np.array([0.0, 1.0])
-    z = np.zeros(2)
-    ep = ElasticProperties(g, K, g, np.full(2, m), z, z, z, z, z, z)
-    return SimpleNamespace(elastic=ep, length=L, twist=Distribution(g, np.full(2, twist_deg)),
-                           turbine="uniform", source="")
 
 
 @pytest.mark.parametrize("twist", [0.0, 30.0])
 def test_uniform_load_tip_with_shear(twist):
     EI_f, EI_e, GA_f, GA_e, m, L, g = 1.0e6, 9.0e6, 2.0e5, 5.0e5, 2.0, 20.0, 9.81
-    b = uniform_blade(EI_f, EI_e, GA_f, GA_e, m, L, twist)
+    b = uniform_blade(EI_f, EI_e, GA_f, GA_e, m, L, twist_deg=twist)
     q = m * g
     th = np.radians(twist)
     for k, (EI, GA) in enumerate(((EI_f, GA_f), (EI_e, GA_e))):

@@ -4,7 +4,6 @@ values of the IEA 15-MW blade)."""
 from __future__ import annotations
 
 import copy
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -13,8 +12,8 @@ windIO = pytest.importorskip("windIO", reason="windio not installed (pip install
 
 from ancf_taichi.analyses.beam_reference import PUBLISHED, blade_beam, cantilever_modes  # noqa: E402
 from ancf_taichi.errors import InputError  # noqa: E402
-from ancf_taichi.geometry.windio_blade import (  # noqa: E402
-    Distribution, ElasticProperties, blade_description, load_turbine, resolve_turbine_file)
+from ancf_taichi.geometry.windio_blade import blade_description, load_turbine, resolve_turbine_file  # noqa: E402
+from conftest import uniform_blade  # noqa: E402
 
 # beta_n L of a clamped-free Euler-Bernoulli beam (roots of cos x cosh x = -1)
 BETA_L = np.array([1.8751040687, 4.6940911330, 7.8547574382])
@@ -37,23 +36,11 @@ def test_uniform_cantilever_against_analytic():
     np.testing.assert_allclose(f, analytic(EI, m, L), rtol=5e-5)
 
 
-def _uniform_blade(EI_flap, EI_edge, twist_deg, m=2.0, L=20.0):
-    """A fake blade description carrying only what blade_beam reads: K55 flapwise, K44 edgewise."""
-    K = np.zeros((2, 6, 6))
-    for i, v in enumerate([1e12, 1e12, 1e12, EI_edge, EI_flap, 1e12]):
-        K[:, i, i] = v
-    g = np.array([0.0, 1.0])
-    z = np.zeros(2)
-    ep = ElasticProperties(g, K, g, np.full(2, m), z, z, z, z, z, z)
-    return SimpleNamespace(elastic=ep, length=L, twist=Distribution(g, np.full(2, twist_deg)),
-                           turbine="uniform", source="")
-
-
 @pytest.mark.parametrize("twist", [0.0, 30.0])
 def test_twisted_uniform_beam_keeps_both_planes(twist):
     """A constant twist only turns the principal axes: flap and edge stay the analytic frequencies."""
     EI_f, EI_e, m, L = 1.0e6, 9.0e6, 2.0, 20.0
-    r = blade_beam(_uniform_blade(EI_f, EI_e, twist, m, L), n_elements=20, n_modes=4)
+    r = blade_beam(uniform_blade(EI_f, EI_e, m=m, L=L, twist_deg=twist), n_elements=20, n_modes=4)
     fa, ea = analytic(EI_f, m, L), analytic(EI_e, m, L)
     np.testing.assert_allclose(r.frequencies, np.sort(np.concatenate([fa, ea]))[:4], rtol=1e-4)
     if twist == 0.0:

@@ -223,6 +223,25 @@ def sample_grid(mesh, S: int, spacing: str = "parametric"):
     return np.concatenate(pts), x_grid
 
 
+def named_points(mesh, nodes: np.ndarray, elements: np.ndarray):
+    """ANCF named point -> (nearest shell node of ``elements``, its distance m)."""
+    from scipy.spatial import cKDTree
+
+    from ..element.shape import shape_functions
+
+    blade_nodes = np.unique(elements)
+    tree = cKDTree(nodes[blade_nodes])
+    e0 = mesh.element_coordinates()
+    points, offset = {}, {}
+    for name, (e, x, y) in mesh.points.items():
+        a, b = mesh.size[e]
+        p = shape_functions(x, y, a, b)[0] @ e0[e].reshape(12, 3)
+        dist, k = tree.query(p)
+        points[name] = int(blade_nodes[k])
+        offset[name] = float(dist)
+    return points, offset
+
+
 def shell_mesh(mesh, subdivisions: int = 4, element: str = "S8R", tolerance: float | None = None,
                collar: float = COLLAR_WIDTH, junction: str = "merge", spacing: str = "parametric") -> ShellModel:
     """Shell mesh of the reference surface of an ANCF ``mesh`` (blade or plate), finer by ``subdivisions``.
@@ -360,18 +379,7 @@ def shell_mesh(mesh, subdivisions: int = 4, element: str = "S8R", tolerance: flo
                         dtype=np.int64).reshape(-1, 2)
 
     # 5. named points -> nearest blade node
-    from ..element.shape import shape_functions
-
-    blade_nodes = np.unique(elements)
-    tree = cKDTree(nodes[blade_nodes])
-    e0 = mesh.element_coordinates()
-    points, offset = {}, {}
-    for name, (e, x, y) in mesh.points.items():
-        a, b = mesh.size[e]
-        p = shape_functions(x, y, a, b)[0] @ e0[e].reshape(12, 3)
-        dist, k = tree.query(p)
-        points[name] = int(blade_nodes[k])
-        offset[name] = float(dist)
+    points, offset = named_points(mesh, nodes, elements)
     info = {"tolerance": tol, "merged_points": int(len(pts) - len(np.unique(rep))),
             "coincident_unmerged_pairs": int(n_rejected), "ancf_kind": mesh.kind,
             "ancf_elements": int(n_el), "collar_width_fraction": collar, "grid_per_edge": S,

@@ -39,26 +39,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError, check_choice, check_int, check_positive
-from .calculix_mesh import COLLAR_WIDTH, ShellModel
-
-
-def _named_points(mesh, nodes: np.ndarray, elements: np.ndarray):
-    """ANCF named point -> (nearest blade node, distance m)."""
-    from scipy.spatial import cKDTree
-
-    from ..element.shape import shape_functions
-
-    blade_nodes = np.unique(elements)
-    tree = cKDTree(nodes[blade_nodes])
-    e0 = mesh.element_coordinates()
-    points, offset = {}, {}
-    for name, (e, x, y) in mesh.points.items():
-        a, b = mesh.size[e]
-        p = shape_functions(x, y, a, b)[0] @ e0[e].reshape(12, 3)
-        dist, k = tree.query(p)
-        points[name] = int(blade_nodes[k])
-        offset[name] = float(dist)
-    return points, offset
+from .calculix_mesh import COLLAR_WIDTH, ShellModel, named_points
 
 
 def windio_shell_mesh(mesh, around: int = 2, span: int = 2, element: str = "S8R",
@@ -200,7 +181,7 @@ def windio_shell_mesh(mesh, around: int = 2, span: int = 2, element: str = "S8R"
     root = np.unique(root_line)
     held = np.unique(np.concatenate([root, collar_el.reshape(-1)]))
 
-    points, offset = _named_points(mesh, pts, elements)
+    points, offset = named_points(mesh, pts, elements)
     info_out = {"ancf_kind": mesh.kind, "ancf_elements": int(mesh.n_elements), "collar_width_fraction": collar,
                 "junction": "merge", "spacing": "windio_surface", "span_subdivisions": span,
                 "around_per_interval": n_i.tolist(), "sub_stations": s_grid.tolist(), "merged_points": 0,
