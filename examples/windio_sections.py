@@ -50,6 +50,7 @@ def ancf_sections(bd, sections: int, around: int, stations):
         D = R @ np.asarray(r["EI_root"]) @ R.T  # root frame -> section frame (windio_checks.file_section_stiffness)
         for j in (0, 1, 5):
             K[i, j, j] = np.interp(s, ep.stiffness_grid, ep.stiffness[:, j, j])
+        K[i, 0, 1] = K[i, 1, 0] = np.interp(s, ep.stiffness_grid, ep.stiffness[:, 0, 1])  # K12
         K[i, 2, 2], K[i, 4, 4], K[i, 3, 3] = r["EA"], D[0, 0], D[1, 1]
         K[i, 3, 4] = K[i, 4, 3] = -D[0, 1]
     return out, replace(ep, stiffness_grid=rows, stiffness=K)

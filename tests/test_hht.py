@@ -266,3 +266,20 @@ def test_from_config():
     I = HHTAlpha.from_config(SolverConfig(alpha=-0.2, rtol=1e-5, rayleigh=(0.1, 0.0)))
     assert I.alpha == -0.2 and I.rtol == 1e-5 and I.rayleigh == (0.1, 0.0)
     assert I.beta == pytest.approx(0.36) and I.gamma == pytest.approx(0.7)
+
+
+def test_checkpoint_clock_by_steps_or_by_wall_time():
+    """checkpoint_every given: every that many steps and at the end; not given: by wall time (here a
+    period of 0 s: every step; of 1e9 s: only at the end)."""
+    from ancf_taichi.solvers.integration import CheckpointClock
+
+    by_steps = CheckpointClock(5)
+    assert [k for k in range(1, 13) if by_steps.due(k, k == 12)] == [5, 10, 12]
+    always = CheckpointClock(None, seconds=0.0)
+    assert all(always.due(k, False) for k in range(1, 4))
+    never = CheckpointClock(None, seconds=1e9)
+    assert [k for k in range(1, 6) if never.due(k, k == 5)] == [5]
+    s = sdof()
+    seen = []
+    HHTAlpha(-0.05, fixed_step=True, h_initial=0.01).integrate(s, [1.0], [0.0], 0.5, checkpoint=seen.append)
+    assert len(seen) == 1 and float(seen[0]["t"]) == pytest.approx(0.5)  # a short run: at the end only

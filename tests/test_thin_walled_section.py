@@ -136,12 +136,16 @@ def test_shear_stiffness_of_a_thin_tube_and_a_box():
     iso = Ply.isotropic(70e9, 0.3, 2700.0, name="al")
     G = 70e9 / 2.6
     R, t = 1.0, 1e-3
-    sp_ = shear_stiffness([Wall(circle(R, 2000), ((iso, t, 0.0),), side="centre" if False else "left")])
+    sp_ = shear_stiffness([Wall(circle(R, 2000), ((iso, t, 0.0),), side="left")])
     # the ply laid inward changes the radius by t/2: compare with the mean radius
     Rm = R - t / 2
     assert np.diag(sp_["S"]) == pytest.approx([G * np.pi * Rm * t] * 2, rel=2e-3)
     assert sp_["shear_centre"] == pytest.approx([0.0, 0.0], abs=1e-6)
     assert np.abs(sp_["resultant"]) == pytest.approx(np.eye(2), abs=2e-3)  # the flows carry the unit loads
+    # the same tube moved to (0.3, -0.2): the shear centre moves with it (a sign error mirrors it)
+    moved = shear_stiffness([Wall(circle(R, 2000) + np.array([0.3, -0.2]), ((iso, t, 0.0),), side="left")])
+    assert moved["shear_centre"] == pytest.approx([0.3, -0.2], abs=1e-4)
+    assert np.diag(moved["S"]) == pytest.approx(np.diag(sp_["S"]), rel=1e-9)
     # box: flanges b (along x) at y = +-h/2, webs h; thin walls of the same t; V along y
     b, h = 1.0, 0.5
     box = np.array([[b / 2, h / 2], [-b / 2, h / 2], [-b / 2, -h / 2], [b / 2, -h / 2], [b / 2, h / 2]])

@@ -97,8 +97,9 @@ class Wall:
 
 def axial_moduli(plies, rule: str = "laminate") -> np.ndarray:
     """(n_plies,) axial modulus E*_k (Pa) of each ply of a laminate along its x axis (the span), by
-    ``rule`` (module docstring): ``"laminate"`` sigma_x,k of a unit axial strain with N_s = N_xs = 0,
-    ``"ply"`` 1 / (Qbar_k^-1)_11, ``"restrained"`` Qbar_k,11."""
+    ``rule`` (module docstring): ``"laminate"`` sigma_x,k of a unit axial strain with N_s = N_xs = 0
+    (membrane only: the A matrix; the extension-bending coupling B of an unsymmetric stack is not freed,
+    the moments stay restrained), ``"ply"`` 1 / (Qbar_k^-1)_11, ``"restrained"`` Qbar_k,11."""
     if rule not in MODULUS_RULES:
         raise InputError(f"modulus = {rule!r} is not one of {list(MODULUS_RULES)}")
     Q = np.array([p.Qbar(a) for p, _, a in plies])
@@ -154,7 +155,7 @@ class SectionProperties:
     """Beam properties of a thin-walled section in the frame of its walls' points (m).
 
     ``EA`` N; ``centre`` the elastic (tension) centre; ``EI`` (2, 2) about it, N m^2, EI_ij =
-    int E q_i q_j dA (EI[0, 0] resists bending that displaces along y, EI[1, 1] along x);
+    int E q_i q_j dA (EI[0, 0] = int E x^2 dA resists bending that displaces along x, EI[1, 1] along y);
     ``principal`` the two principal values (ascending) and ``principal_axes`` (2, 2) their unit axes as
     columns (the axis of the strain gradient: a principal value is int E (q . a)^2 dA); ``mass`` kg/m,
     ``mass_centre``, ``mass_inertia`` (2, 2) kg m about the mass centre (int rho q_i q_j dA);
@@ -334,9 +335,16 @@ def shear_stiffness(walls, modulus: str = "laminate", curvature: bool = True, we
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
+    wall_list = [w for w in walls if isinstance(w, Wall)]
+    if len(wall_list) != len(walls):
+        raise InputError("shear_stiffness: the section holds Solids (filled regions), which the shear "
+                         "flows of thin walls do not cover; leave them out or use section_properties")
+    bent = [w.name or "?" for w in wall_list if w.side == "centre" and len(w.points) > 2]
+    if bent:
+        raise InputError(f"shear_stiffness: the centred walls {bent} have more than two points; only "
+                         "straight centred walls (webs) are supported")
     props = props or section_properties(walls, modulus, curvature)
     pts, segs, EAq, comp = [], [], [], []
-    wall_list = [w for w in walls if isinstance(w, Wall)]
     scale = max(np.ptp(np.concatenate([np.asarray(w.points) for w in wall_list]), axis=0))
     tol = 1e-6 * scale
 
@@ -401,7 +409,8 @@ def shear_stiffness(walls, modulus: str = "laminate", curvature: bool = True, we
     tang = P[segs[:, 1]] - P[segs[:, 0]]
     # shear centre: the point about which the flows of V_j have no moment: moment of q about the origin
     mom = [float(np.sum(fl * (mid[:, 0] * tang[:, 1] - mid[:, 1] * tang[:, 0]))) for fl in flows]
-    # a force V_x = 1 at (x0, y0) has moment -y0 about the origin, V_y = 1 has +x0
-    centre = np.array([mom[1], -mom[0]])
     resultant = np.array([np.sum(fl[:, None] * tang, axis=0) for fl in flows])  # rows: the unit loads
+    # a force R_x at (x0, y0) has moment -y0 R_x about the origin, R_y has +x0 R_y: divide by the flows'
+    # own resultants (their sign follows the source convention: -1 per unit load here)
+    centre = np.array([mom[1] / resultant[1, 1], -mom[0] / resultant[0, 0]])
     return {"S": np.linalg.inv(F), "shear_centre": centre, "flows": flows, "resultant": resultant}

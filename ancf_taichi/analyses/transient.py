@@ -24,6 +24,7 @@ import numpy as np
 from ..errors import InputError, OutputError, SolverError
 from ..io.case_toml import case_to_toml
 from ..io.results import read_npz, write_csv, write_json, write_npz
+from ..solvers.integration import CHECKPOINT_SECONDS
 from .common import build_model, model_summary, output_dir
 
 log = logging.getLogger(__name__)
@@ -305,8 +306,8 @@ def run_transient(case, *, resume: bool = False, progress: bool = True, model=No
     except KeyboardInterrupt:
         status, message = "interrupted", "interrupted by the user: results so far are written; " + (
             f"--resume continues from the last checkpoint (t = {rec.t_saved:.6g} s)" if rec.t_saved is not None
-            else "no checkpoint was due yet (every 10 s of wall time, or solver.checkpoint_every steps), "
-                 "so --resume has none to continue from")
+            else f"no checkpoint was due yet (every {CHECKPOINT_SECONDS:g} s of wall time, or "
+                 "solver.checkpoint_every steps), so --resume has none to continue from")
     except SolverError as exc:
         status, message = "failed", str(exc)
     except OutputError as exc:  # disk full, folder gone read-only: every file there is still complete

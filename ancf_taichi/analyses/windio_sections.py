@@ -20,8 +20,9 @@ The section at span position s (no mesh, no element, no boundary spreading):
   skin's normal by its laminate thickness), ``"outer"`` at the outer mould line (as the ANCF mesh);
 - the ply axial modulus rule ``modulus`` (thin_walled_section.axial_moduli), fibre angle from the span;
 - ``te_filler`` (a material name, default none): the trailing-edge wedge beyond ``te_filler_span``
-  filled with that material from nd = e to the TE and from 1 - e to the TE, e = min(0.05, 0.15 m /
-  chord), closed by a straight line between the two points: what SONATA's windIO converter
+  filled with that material from nd = e to the TE and from 1 - e to the TE, e = min(0.05, 0.10 m /
+  chord) (TE_FILLER_LENGTH: 0.10 m fitted to the glass_uni areas of SONATA's 2021 section meshes; the
+  converter's code now has 0.15 m), closed by a straight line between the two points: what SONATA's windIO converter
   (SONATA/utl/converter_WT.py, ``span_adhesive = 0.5``, the last segment's filler ``'ud'`` with a
   glass_uni layup) builds behind a closing web, and which the file's layers do not contain. The
   skin's plies inside the wedge keep their own materials (they are holes of the filler).
@@ -219,7 +220,7 @@ def thin_walled_elastic(bd, grid=None, surface=None, mass: str = "file", **secti
     ``grid`` (default: the file's stiffness grid), for beam_reference.blade_beam: K33 = EA, the bending
     block about the elastic centre (K55 = EI_flap, K44 = EI_edge, K45 = -EI_fe, the sign of
     beam_reference.section_bending), no extension-bending coupling (the condensation removes it anyway),
-    shear and torsion (K11, K22, K66) from the file. ``mass = "file"`` keeps the file's mass per length
+    shear and torsion (K11, K22, K12, K66) from the file. ``mass = "file"`` keeps the file's mass per length
     (the beams then differ in stiffness only), ``"section"`` takes the section's (and its grid)."""
     from dataclasses import replace
 
@@ -238,6 +239,7 @@ def thin_walled_elastic(bd, grid=None, surface=None, mass: str = "file", **secti
         sec = windio_section(bd, float(s), surface, **section_kw)
         for j in (0, 1, 5):
             K[i, j, j] = np.interp(s, ep.stiffness_grid, ep.stiffness[:, j, j])
+        K[i, 0, 1] = K[i, 1, 0] = np.interp(s, ep.stiffness_grid, ep.stiffness[:, 0, 1])  # K12 (shear coupling)
         K[i, 2, 2] = sec["EA"]
         K[i, 4, 4], K[i, 3, 3] = sec["D"][0, 0], sec["D"][1, 1]
         K[i, 3, 4] = K[i, 4, 3] = -sec["D"][0, 1]

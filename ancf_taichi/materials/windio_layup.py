@@ -154,18 +154,18 @@ def _filler_thickness(mesh, bd, e: int, s: float, part: int) -> float:
     kp, surface = info["keypoints"], info["surface"]
     width_nd = float(surface.chord(s)) * surface.curve(s).arc_length
     if part == 1:
-        delta = kp.surface.te_cut(s, kp.opt.te_min_width)
+        delta = kp.surface.te_cut(s, kp.te_width(s))
         if delta <= 0.0:
             return 0.0
         area = te_filler_area(bd, s, 0.0, delta, surface) + te_filler_area(bd, s, 1.0 - delta, 1.0, surface)
         panel = float(np.hypot(*np.subtract(*surface.curve(s).points([delta, 1.0 - delta])))) * float(surface.chord(s))
         return area / max(panel, 1e-12)
     nd = float(info["element_nd"][e])
-    if TE_FILLER_ND < nd < 1.0 - TE_FILLER_ND:
-        return 0.0
     cols = np.sort(kp.columns(s))
     nd0, nd1 = float(cols[cols <= nd + 1e-12].max()), float(cols[cols >= nd - 1e-12].min())
-    if nd1 - nd0 <= 0.0:
+    # the element's interval, not its centre, against the filler zone: an element centred beyond
+    # TE_FILLER_ND can still reach into it (half the outboard filler was lost that way)
+    if nd1 - nd0 <= 0.0 or (nd0 >= TE_FILLER_ND and nd1 <= 1.0 - TE_FILLER_ND):
         return 0.0
     return te_filler_area(bd, s, nd0, nd1, surface) / ((nd1 - nd0) * width_nd)
 

@@ -27,8 +27,8 @@ class CheckpointClock:
     """When to checkpoint: every ``every`` steps, or (``every`` None) every ``seconds`` of wall time from
     the start; always at the end (and, the integrators' own rule, before a SolverError). A short run
     writes its state once, not every 100 steps (each checkpoint rewrites the growing histories with an
-    fsync: 81 writes were a tenth of the default run); a long one loses at most ``seconds`` of work to a
-    crash (Ctrl-C keeps everything: the run flushes on KeyboardInterrupt)."""
+    fsync: 81 writes were a tenth of the default run); a crash or Ctrl-C loses at most ``seconds`` of the
+    integration for a resume (Ctrl-C still writes the outputs recorded so far)."""
 
     def __init__(self, every: int | None, seconds: float = CHECKPOINT_SECONDS):
         self.every, self.seconds = every, seconds

@@ -24,9 +24,9 @@ Three ways to get there:
   first arc length is the predictor length of the first nominal load increment, later ones adapt to
   5 iterations per step (factor in [0.5, 2], at most twice the first).
 
-Convergence: ``|Q_k + lam Q_e| <= tolerance * max(|Q_k|, |lam Q_e|, 1e-2 |Q_e|)`` (Euclidean norms), or
-``|Q_k + lam Q_e| <= ROUNDING_FACTOR * rho`` where ``rho`` is the rounding level of the elastic force at
-the start (:func:`~ancf_taichi.solvers.system.force_rounding`: the force change for a one-ulp move of
+Convergence: ``|Q_k + lam Q_e| <= tolerance * max(|Q_k|, |lam Q_e|, 1e-2 |Q_e|)`` (Euclidean norms), or,
+after at least one Newton correction, ``|Q_k + lam Q_e| <= ROUNDING_FACTOR * rho`` where ``rho`` is the
+rounding level of the elastic force at the start (:func:`~ancf_taichi.solvers.system.force_rounding`: the force change for a one-ulp move of
 every coordinate). The second test matters only where the tolerance asks for less than double precision
 can give: stiff, narrow elements far from the origin (a windIO blade's trailing-edge panel 5 mm wide
 under 0.1 m of laminate, 100 m from the root, has a rounding level near 1e-6 |Q_e|, so that at small
@@ -220,9 +220,13 @@ class _Static:
         qk, qe = self.forces(q)
         r = qk + lam * qe
         rn = float(np.linalg.norm(r))
-        scale = max(float(np.linalg.norm(qk)), abs(lam) * float(np.linalg.norm(qe)), 1e-2 * self.f_ref,
-                    self.floor / self.tol)
+        scale = max(float(np.linalg.norm(qk)), abs(lam) * float(np.linalg.norm(qe)), 1e-2 * self.f_ref)
         return r, qe, rn, rn / scale
+
+    def accepted(self, rn: float, rel: float, corrected: bool) -> bool:
+        """Equilibrium: the relative test, or (after at least one Newton correction, so that a predictor
+        is never taken as it is) the residual within ROUNDING_FACTOR times the rounding level."""
+        return rel <= self.tol or (corrected and rn <= self.floor)
 
     def stiffness_parameter(self, F, qe):
         t = F.solve(qe)
@@ -290,7 +294,7 @@ class _Static:
         for it in range(1, self.max_iterations + 1):
             if not np.isfinite(rn):
                 raise _Fail(f"non-finite residual at iteration {it - 1}", rn)
-            if rel <= self.tol:
+            if self.accepted(rn, rel, it > 1):
                 return q, it - 1, rel, F
             F = self.factor(q)
             self.res.iterations += 1
@@ -311,7 +315,7 @@ class _Static:
             log.debug("  Newton %d at lam = %.6g: |dq| = %.3e, |r|/|f| = %.3e", it, lam, dn, rel)
             if it >= 3 and rel > 1e6 * max(rel0, self.tol):
                 raise _Fail(f"Newton diverging (relative residual {rel:.3g})", rel)
-        if np.isfinite(rn) and rel <= self.tol:
+        if np.isfinite(rn) and self.accepted(rn, rel, True):
             return q, self.max_iterations, rel, F
         raise _Fail(f"no convergence in {self.max_iterations} iterations", rel)
 
@@ -522,7 +526,7 @@ class _Static:
         for it in range(1, self.max_iterations + 1):
             if not np.isfinite(rn):
                 raise _Fail(f"non-finite residual at iteration {it - 1}", rn)
-            if rel <= self.tol:
+            if self.accepted(rn, rel, it > 1):
                 return dq, dlam, it - 1, rel, F
             F = self.factor(q + dq)
             self.res.iterations += 1
@@ -544,6 +548,6 @@ class _Static:
                     best = (score, cand, d)
             dq, dlam = best[1], dlam + best[2]
             r, qe, rn, rel = self.residual(q + dq, lam + dlam)
-        if np.isfinite(rn) and rel <= self.tol:
+        if np.isfinite(rn) and self.accepted(rn, rel, True):
             return dq, dlam, self.max_iterations, rel, F
         raise _Fail(f"no convergence in {self.max_iterations} iterations", rel)
