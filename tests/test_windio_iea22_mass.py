@@ -86,3 +86,14 @@ def test_te_panel_layers(mesh22, iea22):
     log.info("flatback TE panel with the suction-side stack: +%.0f kg (flat laminates)", extra)
     assert 1.0e3 < extra < 2.0e3
     assert any("glass_uniax" in {p.material.name for p in suction[e].plies} for e in panel)
+
+
+def test_reference_surface_does_not_fold(iea22):
+    """The 22-MW root opens its flatback from 0.004 to 0.36 chords between s = 0.02 and 0.06, within one
+    span element at 30 sections: with the surface's exact span-wise slope at s = 0.033 the TE panel's two
+    corner edges crossed inside element 15 (its normal turned over, cos -0.996); limited slopes
+    (windio_mesh.limited_slopes) keep every element unfolded (docs/windio.md, "Span-wise slopes")."""
+    m = windio_mesh(iea22, WindioMeshOptions(sections=30, elements_around=12, te_panel_layers="skins"))
+    al = m.normal_alignment()
+    log.info("22-MW 30 x 12: smallest cos(normal, element mean normal) %.3f", al.min())
+    assert np.all(al > 0.0), np.nonzero(al <= 0.0)[0]

@@ -10,8 +10,10 @@ pytest.importorskip("windIO")
 from ancf_taichi.geometry.airfoil_sections import AirfoilBlend, CoordinateAirfoil, point_curve_distance
 from ancf_taichi.geometry.naca import NACA4
 from ancf_taichi.geometry.windio_blade import load_blade
-from ancf_taichi.geometry.windio_mesh import (WindioMeshOptions, section_deviation, section_polyline,
-                                               windio_mesh)
+from ancf_taichi.geometry.mesh import Mesh
+from ancf_taichi.geometry.sections import hermite
+from ancf_taichi.geometry.windio_mesh import (WindioMeshOptions, limited_slopes, section_deviation,
+                                               section_polyline, windio_mesh)
 from ancf_taichi.materials.windio_layup import (curved_section_arrays, element_areas, element_curvatures,
                                                  element_laminates)
 
@@ -182,3 +184,76 @@ def test_le_edge_carries_a_uniform_line_load(mesh15, iea15):
     F = np.array([-1.0e3 * L, 2.0e2, 0.0])
     Q = edge_force(m, "le", F).reshape(-1, 9)
     assert Q[:, :3].sum(axis=0) == pytest.approx(F, rel=1e-9, abs=1e-6)
+
+
+def _gauss_normals_against_mean(mesh, n=4):
+    """(n_elem,) min over the n x n Gauss points (the stiffness rule at n = 4) of (r_x x r_y) . n_mean /
+    |r_x x r_y|, n_mean the element's mean unit normal: computed element by element from the shape
+    functions (independent of Mesh.normal_alignment)."""
+    from ancf_taichi.element.quadrature import gauss_2d
+    from ancf_taichi.element.shape import evaluate
+
+    xi, eta, _ = gauss_2d(n)
+    out = np.zeros(mesh.n_elements)
+    for e, ec in enumerate(mesh.element_coordinates()):
+        a, b = mesh.size[e]
+        nrm = np.cross(evaluate(ec, xi * a, eta * b, a, b, 1, 0), evaluate(ec, xi * a, eta * b, a, b, 0, 1))
+        nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+        mean = nrm.mean(axis=0)
+        out[e] = (nrm @ (mean / np.linalg.norm(mean))).min()
+    return out
+
+
+@pytest.mark.parametrize("grid", [(10, 20), (20, 32), (30, 24)])
+def test_reference_surface_does_not_fold(iea15, mesh15, grid):
+    """(r_x x r_y) . n > 0 at every Gauss point of every element (n the element's mean normal), on the 8 x 8
+    grid of Mesh.normal_alignment too. Before the span-wise slopes of the section were limited
+    (windio_mesh.limited_slopes) the surface folded next to the TE where region boundaries kink their
+    node columns (s = 0.82-0.87, nd = 0.94 / 0.06: elements 218, 239 at 10 x 20; 578, 608 at 20 x 32;
+    746, 771 at 30 x 24), the Hermite edge overshooting the next column (docs/windio.md, "Span-wise
+    slopes")."""
+    m = mesh15 if grid == (20, 32) else windio_mesh(iea15, WindioMeshOptions(sections=grid[0],
+                                                                               elements_around=grid[1]))
+    direct = _gauss_normals_against_mean(m)
+    fine = m.normal_alignment(8)
+    log.info("%d x %d: smallest cos(normal, element mean normal) %.3f at the Gauss points, %.3f on 8 x 8",
+             *grid, direct.min(), fine.min())
+    assert np.all(direct > 0.0), np.nonzero(direct <= 0.0)[0]
+    assert np.all(fine > 0.0), np.nonzero(fine <= 0.0)[0]
+
+
+def test_normal_alignment_sees_a_fold():
+    """A flat square plate is aligned everywhere (cos 1); tilting one node's r_y against the element's x
+    (its y-edge bulging across the opposite edge) folds it, and Mesh.normal_alignment says so."""
+    nodes = np.array([[x, y, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] for x, y in ((0, 0), (1, 0), (1, 1), (0, 1))])
+    flat = Mesh(nodes=nodes, elements=np.array([[0, 1, 2, 3]]), size=np.array([[1.0, 1.0]]))
+    assert flat.normal_alignment()[0] == pytest.approx(1.0)
+    assert _gauss_normals_against_mean(flat)[0] == pytest.approx(1.0)
+    bent = nodes.copy()
+    bent[1, 6:9] = [-12.0, 1.0, 0.0]  # the x = a edge leaves node 1 heading far to -x: crosses x = 0
+    folded = Mesh(nodes=bent, elements=flat.elements, size=flat.size)
+    assert folded.normal_alignment()[0] < 0.0
+    assert _gauss_normals_against_mean(folded)[0] < 0.0
+
+
+def test_limited_slopes_keep_the_hermite_between_its_station_values():
+    """Random station data with kinks, steps and plateaus and random 'exact' slopes: the cubic Hermite with
+    the limited slopes stays between the two station values of every interval (Fritsch & Carlson's
+    sufficient condition); on smooth monotone data resolved by the stations the exact slope is kept."""
+    rng = np.random.default_rng(3)
+    s = np.sort(np.concatenate([[0.0, 1.0], rng.uniform(0.0, 1.0, 18)]))
+    v = np.cumsum(rng.normal(size=(s.size, 3)) * (rng.uniform(size=(s.size, 3)) < 0.6), axis=0)
+    v[5:9, 0] = v[5, 0]  # a plateau
+    exact = rng.normal(scale=30.0, size=v.shape)
+    m = limited_slopes(s, v, exact)
+    t = np.linspace(0.0, 1.0, 201)
+    for j in range(s.size - 1):
+        h = s[j + 1] - s[j]
+        for c in range(3):
+            p = hermite(np.array([v[j, c]]), np.array([m[j, c]]), np.array([v[j + 1, c]]),
+                        np.array([m[j + 1, c]]), h, t * h)[:, 0]
+            lo, hi = sorted((v[j, c], v[j + 1, c]))
+            assert p.min() >= lo - 1e-12 and p.max() <= hi + 1e-12, (j, c)
+    smooth = np.linspace(0.0, 1.0, 21)
+    assert limited_slopes(smooth, np.sin(smooth), np.cos(smooth)) == pytest.approx(np.cos(smooth), rel=1e-14)
+    assert np.count_nonzero(m != exact) > 0  # the random slopes are limited somewhere

@@ -95,3 +95,24 @@ class Mesh:
         """(n_elem, 36) element coordinate vectors of the global vector q (default: the reference)."""
         q = self.nodes.reshape(-1) if q is None else np.asarray(q)
         return q[self.element_dofs()]
+
+    def normal_alignment(self, points: int = 8) -> np.ndarray:
+        """(n_elem,) the smallest cosine, over a ``points`` x ``points`` Gauss grid of each element, between
+        the reference normal r_x x r_y there and the element's mean normal (the average of the unit normals
+        over the grid). Positive everywhere: no fold. Zero or negative: the reference surface folds inside
+        the element (its normal turns over; sqrt(det A) stays positive, so nothing else notices)."""
+        from ..element.quadrature import gauss_1d
+        from ..element.shape import gradient_scale, reference_shape
+
+        g, _ = gauss_1d(points)
+        xi, eta = (v.reshape(-1) for v in np.meshgrid(g, g, indexing="ij"))
+        a, b = self.size[:, 0], self.size[:, 1]
+        scale = np.stack([gradient_scale(ai, bi) for ai, bi in zip(a, b)])  # (n_elem, 12)
+        e0 = self.element_coordinates().reshape(self.n_elements, 12, 3) * scale[:, :, None]
+        rx = np.einsum("gk,ekc->egc", reference_shape(xi, eta, 1, 0), e0) / a[:, None, None]
+        ry = np.einsum("gk,ekc->egc", reference_shape(xi, eta, 0, 1), e0) / b[:, None, None]
+        n = np.cross(rx, ry)
+        n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-300)
+        mean = n.mean(axis=1)
+        mean /= np.maximum(np.linalg.norm(mean, axis=-1, keepdims=True), 1e-300)
+        return np.einsum("egc,ec->eg", n, mean).min(axis=1)

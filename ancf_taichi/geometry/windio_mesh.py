@@ -378,6 +378,29 @@ def column_slopes(X: np.ndarray, nd: np.ndarray) -> np.ndarray:
     return d
 
 
+def limited_slopes(s: np.ndarray, v: np.ndarray, exact: np.ndarray) -> np.ndarray:
+    """(n_st, ...) span-wise slopes dv/ds at the stations: the exact derivative ``exact``, limited so that
+    the cubic Hermite between two stations stays between their values (each component separately).
+
+    Hyman's filter (1983, "Accurate monotonicity-preserving cubic interpolation", SIAM J. Sci. Stat.
+    Comput. 4, 645) with the sufficient condition of Fritsch & Carlson (1980, SIAM J. Numer. Anal. 17,
+    238): where the two neighbouring secants and the exact slope have one sign, the slope is at most 3
+    times the smaller secant; where they differ in sign (a turning point at the station, or a component
+    constant on one side) it is zero. At the first and last station the one secant bounds it. Unchanged
+    wherever the stations resolve the curve (the exact slope within those bounds).
+
+    s (n_st,) increasing; v, exact (n_st, ...) the station values and their exact derivatives."""
+    s, v, exact = np.asarray(s, float), np.asarray(v, float), np.asarray(exact, float)
+    if s.size < 2:
+        return exact.copy()
+    d = np.diff(v, axis=0) / np.diff(s).reshape((-1,) + (1,) * (v.ndim - 1))
+    left = np.concatenate([d[:1], d])
+    right = np.concatenate([d, d[-1:]])
+    same = (left * right > 0.0) & (exact * right > 0.0)
+    bound = 3.0 * np.minimum(np.abs(left), np.abs(right))
+    return np.where(same, np.sign(exact) * np.minimum(np.abs(exact), bound), 0.0)
+
+
 def section_nodes(surface: BladeSurface, kp: Keypoints, X: np.ndarray, s: float):
     """(r, r_x) (n_cols, 3) each: the skin node columns at span position s, r_x = dr/dnd dnd/dX."""
     nd = kp.columns(s)
@@ -433,10 +456,28 @@ def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
     skin_ids = np.zeros((n_st, n_cols), np.int64)
     panel_ids = np.zeros((n_st, 2), np.int64)
     skin_state = []
+    # r_y = dr/dS at fixed X: d/ds of the section point to_blade(s, A(s)), A(s) = curve(s).points(nd(s)) the
+    # column's point in chord units. Chord, twist and the reference axis (PCHIPs of the file's grids) are
+    # differentiated as they are; A's derivative (the column moving around the section, the airfoil
+    # blend changing the shape) is limited (limited_slopes): it has kinks and steep stretches shorter
+    # than a span element (frozen or crossing region boundaries, the root's opening flatback), where the
+    # Hermite edge with the exact slope overshoots the next column and folds the element
+    # (docs/windio.md, "Span-wise slopes")
+    A_st, dA_exact = [], []
+    for s in s_st:
+        sp, sm = min(s + h, 1.0), max(s - h, 0.0)
+        A_st.append(surface.curve(s).points(kp.columns(s)))
+        dA_exact.append((surface.curve(sp).points(kp.columns(sp)) - surface.curve(sm).points(kp.columns(sm)))
+                        / (sp - sm))
+    dA = limited_slopes(s_st, np.array(A_st), np.array(dA_exact))
+    n_limited = int(np.count_nonzero(np.abs(dA - np.array(dA_exact)) > 1e-9 * (1.0 + np.abs(dA_exact))))
+    log.info("windio mesh: %d of %d span-wise section slopes limited (monotone Hermite edges)",
+             n_limited, dA.size)
     for j, s in enumerate(s_st):
         r, rx = skin_nodes(s)
         sp, sm = min(s + h, 1.0), max(s - h, 0.0)
-        ry = (surface.point(sp, kp.columns(sp)) - surface.point(sm, kp.columns(sm))) / ((sp - sm) * L)
+        ry = ((surface.to_blade(sp, A_st[j]) - surface.to_blade(sm, A_st[j])) / (sp - sm)
+              + surface.to_blade(s, dA[j], vector=True)) / L
         e = np.concatenate([r, rx, ry], axis=1)
         skin_ids[j] = add_nodes(e, S_st[j])
         skin_state.append((r, ry))
@@ -534,10 +575,15 @@ def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
             # edge loads: the skin node column nearest the LE at the tip (x = 0 sides of the elements
             # starting there), root to tip: a span-wise line load (loads.edge, edge = "le")
             "edges": {"le": [(int(skin_el[j, min(le_col, n_cols - 2)]), "x_min") for j in range(skin_el.shape[0])]}}
-    return Mesh(nodes=nodes, elements=np.asarray(elements, np.int64), size=np.asarray(size, float),
+    mesh = Mesh(nodes=nodes, elements=np.asarray(elements, np.int64), size=np.asarray(size, float),
                 points=points, clamped=np.concatenate([skin_ids[0], panel_ids[0]]).astype(np.int64),
                 ties=tuple(ties), junctions=np.asarray(junctions, np.int64).reshape(-1, 4), kind="windio",
                 info=info)
+    folded = np.nonzero(mesh.normal_alignment() <= 0.0)[0]
+    if folded.size:
+        log.warning("windio mesh: the reference surface folds inside %d element(s) (%s), the normal turns "
+                    "over there", folded.size, ", ".join(f"{e} at s = {el_s[e]:.3f}" for e in folded[:6]))
+    return mesh
 
 
 def section_polyline(mesh: Mesh, s: float, per_element: int = 24) -> np.ndarray:
