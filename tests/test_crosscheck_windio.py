@@ -137,7 +137,9 @@ def test_windio_shell_mass_matches_the_ancf_laminates(small_blade):
                                    axis=-1).sum((1, 2)))
     m_ancf = float((rho_a * area).sum())
     log.info("windIO shell mass %.1f kg, ANCF flat laminates %.1f kg", m_shell, m_ancf)
-    assert m_shell == pytest.approx(m_ancf, rel=5e-3)
+    # measured: ANCF -0.54 % (the 10 x 20 ANCF surface has less area than the windIO surface it
+    # interpolates; -0.27 % before issue 15fold, when the folded elements at s = 0.87 counted 20 m^2 twice)
+    assert m_shell == pytest.approx(m_ancf, rel=7e-3)
     off, changed = cx.fitted_offsets(sm, skin.laminates)
     areas = np.array([sm.area(sm.elements[k:k + 1]) for k in np.nonzero(changed)[0]])
     assert areas.sum() < 2e-3 * sm.area()  # the fitted offsets touch a few narrow TE strips only
@@ -160,9 +162,11 @@ def test_iea15_ancf_against_calculix_composite_shells(tmp_path, capsys, taichi_r
     the rest is skipped. With ccx: ANCF (318 elements, skins, TE panel and webs bonded, every root node
     fully clamped, laminates inward of the OML) against 1112 S8R composite shells of the windIO surface
     (nodes merged at the junctions: rigid knots; root and collar translations held; OFFSET from the
-    laminate, fitted at 6 narrow TE strips). Measured (docs/windio.md): f1 -1.7 %, f2 -0.1 %, f3 -2.9 %,
-    f4 +1.9 %, f5 -0.5 %, tip flapwise +1.0 %, mass -0.2 %; at 30 x 24 f1 to f5 within 0.4 %. Margins:
-    the measured gaps plus about 0.7 %."""
+    laminate, fitted at 6 narrow TE strips). Measured (docs/windio.md) on the unfolded ANCF surface
+    (limited span-wise slopes, issue 15fold): f1 -0.25 %, f2 +0.83 %, f3 -2.45 %, f4 -1.56 %, f5 -1.62 %,
+    tip flapwise -0.89 %, mass -0.44 %; on the folded surface before (two elements at s = 0.87 folded,
+    20 m^2 of their row counted twice): f1 -1.7 %, f2 -0.1 %, f3 -2.9 %, f4 +1.9 %, f5 -0.5 %, tip +1.0 %,
+    mass -0.2 %. Margins: the measured gaps plus about 0.7 %."""
     import json
 
     from ancf_taichi.cli import main
@@ -187,7 +191,7 @@ def test_iea15_ancf_against_calculix_composite_shells(tmp_path, capsys, taichi_r
     assert t["mass"]["calculix_emas"] == pytest.approx(t["mass"]["ancf"], rel=6e-3)
     f = t["frequencies"]
     log.info("ANCF / CalculiX frequencies: %s", [(r["ancf_hz"], r["calculix_hz"], r["mac"]) for r in f])
-    margins = [2.4, 0.8, 3.6, 2.6, 1.2]
+    margins = [1.0, 1.5, 3.2, 2.3, 2.3]
     for r, m in zip(f[:5], margins):
         assert r["mac"] > 0.95 and r["mac_best_calculix_mode"] == r["mode"], r
         assert abs(r["diff_pct"]) < m, r
@@ -195,7 +199,7 @@ def test_iea15_ancf_against_calculix_composite_shells(tmp_path, capsys, taichi_r
     ua, uc = rows["tip_te"]["ancf"], rows["tip_te"]["calculix"]
     log.info("tip_te ANCF %s, CalculiX %s", ua, uc)
     assert rows["tip_te"]["main_component"] == "x" and uc[0] < -1.0  # flapwise sag of metres
-    assert abs(rows["tip_te"]["diff_main_pct"]) < 1.7
+    assert abs(rows["tip_te"]["diff_main_pct"]) < 1.6
 
 
 def test_unsupported_analysis_on_a_windio_case_is_a_one_line_error(tmp_path, capsys):
