@@ -18,7 +18,10 @@ Element coordinates
     A column of nodes i sits at non-dimensional surface arc nd_i(s) at every station; its element
     coordinate X_i is fixed (cumulative mean element arc lengths), so each element keeps (a, b) on all
     its edges. r_x = dr/dnd * dnd/dX, with nd(X) the PCHIP through the column positions of that station
-    (C1 at the nodes); r_y = dr/dS at fixed X by central differences of the surface.
+    (C1 at the nodes); r_y = dr/dS at fixed X: chord, twist and reference axis differentiated as they
+    are, the section's own span-wise slope (the column moving, the airfoil blend) limited so that the
+    Hermite edge between two stations cannot overshoot (``limited_slopes``; exact slopes folded the
+    surface where region boundaries kink their columns).
 
 Region boundaries and nodes
     The keypoints of a station are the layer edges (start/end arcs of the shell layers) and the web

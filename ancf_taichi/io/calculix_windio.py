@@ -11,7 +11,8 @@ shells"):
   web ends inside the span) the column's nd(s) has a kink there and r_y a chordwise component (up to
   27 % of |r_y| on the 15-MW blade), so the span edge of the Hermite element bulges sideways by ~ b / 8
   times that and the reference surface *folds* inside some elements (negative r_x x r_y . n: elements
-  746 and 771 of the 15-MW blade at 30 x 24, at s = 0.82 next to the TE);
+  746 and 771 of the 15-MW blade at 30 x 24, at s = 0.82 next to the TE; since issue 15fold the mesh
+  limits that slope, windio_mesh.limited_slopes, and no longer folds);
 - the sampled shells are far longer than wide (3.5 cm x 2-6 m strips at the TE corners).
 
 So the shell mesh here is the same *blade* surface with the same topology, not a sampling of the ANCF
