@@ -257,3 +257,12 @@ def test_limited_slopes_keep_the_hermite_between_its_station_values():
     smooth = np.linspace(0.0, 1.0, 21)
     assert limited_slopes(smooth, np.sin(smooth), np.cos(smooth)) == pytest.approx(np.cos(smooth), rel=1e-14)
     assert np.count_nonzero(m != exact) > 0  # the random slopes are limited somewhere
+
+
+def test_unknown_te_filler_is_refused_before_the_mesh_is_built(iea15):
+    """geometry.te_filler names a material of the file: an unknown one is a one-line error from the mesh
+    build itself (the geometry verb never builds laminates, so the layup's check came too late)."""
+    from ancf_taichi.errors import InputError
+
+    with pytest.raises(InputError, match=r"geometry.te_filler = 'unobtainium' is not 'none' or a material"):
+        windio_mesh(iea15, WindioMeshOptions(sections=4, elements_around=12, te_filler="unobtainium"))

@@ -419,6 +419,9 @@ def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
     skin columns; ``surface`` (BladeSurface); ``webs`` {name: (rows, ss column, ps column)}; ``span`` (m);
     ``turbine``.
     """
+    if opt.te_filler != "none" and opt.te_filler not in bd.materials:  # before any work (the geometry verb too)
+        raise InputError(f"geometry.te_filler = {opt.te_filler!r} is not 'none' or a material of the file "
+                         f"{sorted(bd.materials)}")
     surface = BladeSurface(bd)
     webs = list(bd.webs) if opt.webs else []
     web_range = {}
