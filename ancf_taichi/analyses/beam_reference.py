@@ -198,10 +198,7 @@ def blade_beam(blade, n_elements: int = 60, n_modes: int = 6, stiffness: str = "
     n_elements = check_int("beam.n_elements", n_elements, 1, 10000)
     check_choice("beam.stiffness", stiffness, ["condensed", "diagonal"])
     check_choice("beam.coupling", coupling, ["twist", "none"])
-    ep = blade.elastic
-    if ep is None:
-        raise InputError(f"geometry.file = '{blade.source or blade.turbine}': the blade has no "
-                         "elastic_properties (sectional 6x6 matrices) to build the cross-check beam from")
+    ep = file_elastic(blade)
     L = blade.length
     Dsec_file = section_bending(ep.stiffness, stiffness)                 # (n, 2, 2) on the stiffness grid
 
@@ -274,18 +271,31 @@ def flapwise_weight_deflection(blade, g: float = 9.81, n: int = 4001, twist_sign
     kappa = D_root(s)^-1 [M, 0] with the twisted condensed bending tensor of :func:`blade_beam`, and
     w_tip = int_0^L kappa(s) (L - s) ds (unit-load theorem), trapezoid rule on ``n`` points.
     """
-    ep = blade.elastic
-    if ep is None:
-        raise InputError(f"geometry.file = '{blade.source or blade.turbine}': no elastic_properties")
-    L = blade.length
-    s = np.linspace(0.0, L, n)
-    x = s / L
-    Droot = _root_frame_bending(blade, x, twist_sign)
+    ep, L, s, x, Droot = _span_grid(blade, n, twist_sign)
     q = g * np.interp(x, ep.inertia_grid, ep.mass)
     # M(s) = int_s^L q (xi - s) dxi = (int_s^L q xi) - s (int_s^L q), by cumulative trapezoids from the tip
     M = _tail(q * s, s) - s * _tail(q, s)
     kappa = np.linalg.solve(Droot, np.stack([M, np.zeros_like(M)], axis=1)[..., None])[..., 0]
     return np.array([np.trapezoid(kappa[:, k] * (L - s), s) for k in range(2)])
+
+
+def file_elastic(blade, purpose: str = "the cross-check beam"):
+    """The file's elastic_properties (sectional 6x6 stiffness and inertia), or a one-line InputError
+    saying the blade has none to build ``purpose`` from."""
+    if blade.elastic is None:
+        raise InputError(f"geometry.file = '{blade.source or blade.turbine}': the blade has no "
+                         f"elastic_properties (sectional 6x6 matrices) to build {purpose} from")
+    return blade.elastic
+
+
+def _span_grid(blade, n: int, twist_sign: float):
+    """(elastic properties, L, s (n,) m, x = s / L, the root-frame bending tensor (n, 2, 2)) of the
+    statically determinate tip-deflection integrals."""
+    ep = file_elastic(blade)
+    L = blade.length
+    s = np.linspace(0.0, L, n)
+    x = s / L
+    return ep, L, s, x, _root_frame_bending(blade, x, twist_sign)
 
 
 def _root_frame_bending(blade, x: np.ndarray, twist_sign: float = 1.0) -> np.ndarray:
@@ -321,13 +331,7 @@ def static_tip_deflection(blade, line_load, n: int = 4001, twist_sign: float = 1
     neglected), and the tip displacement along e is int kappa . M_e ds with M_e the moment of a unit tip
     force along e (unit-load theorem). For a straight uniform beam: q L^4 / (8 EI) for a uniform q.
     """
-    ep = blade.elastic
-    if ep is None:
-        raise InputError(f"geometry.file = '{blade.source or blade.turbine}': no elastic_properties")
-    L = blade.length
-    s = np.linspace(0.0, L, n)
-    x = s / L
-    Droot = _root_frame_bending(blade, x, twist_sign)
+    _, L, s, x, Droot = _span_grid(blade, n, twist_sign)
     if curved:
         r = np.stack([np.interp(x, blade.span_grid, blade.reference_axis[:, k]) for k in range(3)], axis=1)
         r = r - r[:1]

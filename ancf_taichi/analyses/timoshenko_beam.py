@@ -17,17 +17,15 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from ..errors import InputError, check_int
+from ..errors import check_int
 
-from .beam_reference import section_bending
+from .beam_reference import file_elastic, section_bending
 
 PENALTY = 1e2  # the Euler-Bernoulli limit's shear stiffness: PENALTY tr(D) / h^2 (h the element length)
 
 
 def _section_data(blade, twist_sign: float = 1.0):
-    ep = blade.elastic
-    if ep is None:
-        raise InputError(f"geometry.file = '{blade.source or blade.turbine}': the blade has no elastic_properties")
+    ep = file_elastic(blade, "the Timoshenko beam")
     L = blade.length
     D = section_bending(ep.stiffness, "condensed")
     Sg = np.stack([[ep.stiffness[:, 0, 0], ep.stiffness[:, 0, 1]], [ep.stiffness[:, 1, 0], ep.stiffness[:, 1, 1]]])

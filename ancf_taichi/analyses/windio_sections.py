@@ -182,11 +182,9 @@ def file_section(bd, s: float) -> dict:
     [[EI_flap, EI_fe], [EI_fe, EI_edge]] in the section frame (beam_reference.section_bending), its
     principal values (ascending), the tension centre (x_s, y_s) = (-K35, K34) / K33 (m, about the
     reference axis), mass per length, centre of mass (cm_x, cm_y) and i_flap, i_edge."""
-    from .beam_reference import section_bending
+    from .beam_reference import file_elastic, section_bending
 
-    ep = bd.elastic
-    if ep is None:
-        raise InputError(f"geometry.file = '{bd.source}': the blade has no elastic_properties")
+    ep = file_elastic(bd, "the file's section")
     K = np.array([[np.interp(s, ep.stiffness_grid, ep.stiffness[:, i, j]) for j in range(6)] for i in range(6)])
     D = section_bending(K[None], "condensed")[0]
     ig = ep.inertia_grid
@@ -225,10 +223,9 @@ def thin_walled_elastic(bd, grid=None, surface=None, mass: str = "file", **secti
     from dataclasses import replace
 
     from ..geometry.windio_mesh import BladeSurface
+    from .beam_reference import file_elastic
 
-    ep = bd.elastic
-    if ep is None:
-        raise InputError(f"geometry.file = '{bd.source}': the blade has no elastic_properties")
+    ep = file_elastic(bd, "the beams of the sections")
     if mass not in ("file", "section"):
         raise InputError(f"mass = {mass!r} is not one of ['file', 'section']")
     surface = surface or BladeSurface(bd)
