@@ -26,8 +26,8 @@ Three ways to get there:
 
 Convergence: ``|Q_k + lam Q_e| <= tolerance * max(|Q_k|, |lam Q_e|, 1e-2 |Q_e|)`` (Euclidean norms), or,
 after at least one Newton correction, ``|Q_k + lam Q_e| <= ROUNDING_FACTOR * rho`` where ``rho`` is the
-rounding level of the elastic force at the start (:func:`~ancf_taichi.solvers.system.force_rounding`: the force change for a one-ulp move of
-every coordinate). The second test matters only where the tolerance asks for less than double precision
+rounding level of the elastic force at the start (:func:`~ancf_taichi.solvers.system.force_rounding`:
+the force change for a one-ulp move of every coordinate). The second test matters only where the tolerance asks for less than double precision
 can give: stiff, narrow elements far from the origin (a windIO blade's trailing-edge panel 5 mm wide
 under 0.1 m of laminate, 100 m from the root, has a rounding level near 1e-6 |Q_e|, so that at small
 load factors ``1e-2 |Q_e| * 1e-6`` was out of reach and Newton "failed" at a residual that was pure
@@ -257,21 +257,21 @@ class _Static:
                 self.on_step(float(lam), q.copy(), info)
 
     def start(self, q):
-        _, qe = self.forces(q)
+        """The load's scale and the rounding level at q; returns (Q_k, Q_e) there."""
+        qk, qe = self.forces(q)
         self.f_ref = float(np.linalg.norm(qe))
-        rho = force_rounding(self.s, q)
+        rho = force_rounding(self.s, q, f0=qk)
         self.floor = ROUNDING_FACTOR * rho
         self.res.rounding_level = rho / self.f_ref if self.f_ref > 0.0 else 0.0
         if self.floor > self.tol * 1e-2 * self.f_ref:
             log.info("static: the elastic force's rounding level is %.2e |Q_e|; equilibrium is accepted at "
                      "%g times it where the tolerance asks for less", self.res.rounding_level, ROUNDING_FACTOR)
-        return qe
+        return qk, qe
 
     # --- linear -------------------------------------------------------------------------------------
     def linear(self, q0, lam):
-        qe = self.start(q0)
+        qk, qe = self.start(q0)
         F = self.factor(q0)
-        qk, qe = self.forces(q0)
         q = q0 + F.solve(qk + lam * qe)
         res = self.res
         res.path.append((0.0, q0.copy()))
@@ -322,7 +322,7 @@ class _Static:
     # --- load control -------------------------------------------------------------------------------
     def load_control(self, q, dlam0, lam_max, max_steps, min_increment):
         res = self.res
-        qe = self.start(q)
+        _, qe = self.start(q)
         if self.f_ref == 0.0:
             res.path.append((0.0, q.copy()))
             res.residuals.append(0.0)
@@ -426,7 +426,7 @@ class _Static:
     # --- arc length (Crisfield) ---------------------------------------------------------------------
     def arc_length(self, q, dlam0, lam_max, max_steps, min_ratio, psi):
         res = self.res
-        qe = self.start(q)
+        _, qe = self.start(q)
         if self.f_ref == 0.0:
             return self.load_control(q, dlam0, lam_max, max_steps, min_ratio * dlam0)
         lam = 0.0

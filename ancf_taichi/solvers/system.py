@@ -89,11 +89,12 @@ def finite_difference_stiffness(
     return sp.csr_matrix(K)
 
 
-#: random sign patterns averaged by :func:`force_rounding`
+#: random sign patterns tried by :func:`force_rounding` (the largest change is kept)
 ROUNDING_SAMPLES = 2
 
 
-def force_rounding(system, q: np.ndarray, *, samples: int = ROUNDING_SAMPLES, seed: int = 0) -> float:
+def force_rounding(system, q: np.ndarray, *, samples: int = ROUNDING_SAMPLES, seed: int = 0,
+                   f0: np.ndarray | None = None) -> float:
     """Rounding level of the elastic force at ``q`` (N): the largest change of ``Q_k`` when every
     coordinate moves by one unit in the last place (``np.spacing``), with random signs.
 
@@ -102,10 +103,11 @@ def force_rounding(system, q: np.ndarray, *, samples: int = ROUNDING_SAMPLES, se
     large terms (K |q| against K |u|: a blade tip 100 m from the root, stored to 1.4e-14 m, in an element
     of membrane stiffness 1e14 N/m changes its force by about 1 N per ulp). Where it exceeds the
     solvers' relative tolerance times the load, equilibrium is "converged" at this level instead (solvers/
-    static.py). Costs ``samples + 1`` force calls.
+    static.py). Costs ``samples`` force calls, and one more unless ``f0`` (the elastic force at ``q``) is
+    given.
     """
     q = np.asarray(q, dtype=float)
-    f0 = np.asarray(system.elastic_force(q), dtype=float)
+    f0 = np.asarray(system.elastic_force(q) if f0 is None else f0, dtype=float)
     rng = np.random.default_rng(seed)
     ulp = np.spacing(np.abs(q))
     level = 0.0
