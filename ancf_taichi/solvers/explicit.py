@@ -32,20 +32,12 @@ import scipy.sparse.linalg as spla
 from ..errors import InputError, SolverError, check_int, check_positive, check_range
 from .integration import (
     STATE_VERSION, CheckpointClock, Energy, check_initial, check_state, check_times, emit_outputs, mass_factor,
+    strain_energy_at,
 )
 from .linalg import SPDFactor
 from .system import check_system, rayleigh_damping
 
 log = logging.getLogger(__name__)
-
-
-def _strain_energy_at(system, set_time, q, t):
-    """U(q) at time t, evaluated when the energy balance is read (integration.Energy)."""
-    def U():
-        if set_time is not None:
-            set_time(t)
-        return system.strain_energy(q)
-    return U
 
 _COUNTERS = ("steps", "force_evaluations", "tangent_evaluations", "outputs")
 
@@ -256,7 +248,7 @@ class CentralDifference:
                 raise SolverError(msg)
             dW = 0.5 * float((Qe + Qe1) @ (q1 - q))
             dD = 0.5 * dt * (dpow(v) + dpow(v1))
-            energy.update(0.5 * float(v1 @ (M @ v1)), _strain_energy_at(system, set_time, q1, t1), dW, dD)
+            energy.update(0.5 * float(v1 @ (M @ v1)), strain_energy_at(system, q1, t1), dW, dD)
             before = next_out
             next_out = emit_outputs(times, next_out, t, t1, q, v, a, q1, v1, a1, observer)
             count["outputs"] += next_out - before

@@ -53,7 +53,7 @@ import scipy.sparse as sp
 from ..errors import InputError, SolverError, check_int, check_positive, check_range
 from .integration import (  # noqa: F401  (re-exported: the integrators' shared bookkeeping)
     CHECKPOINT_SECONDS, STATE_VERSION, _COUNTERS, CheckpointClock, Energy, check_initial, check_state,
-    check_times, emit_outputs, hermite, mass_factor, output_grid, pack_matrix, unpack_matrix,
+    check_times, emit_outputs, hermite, mass_factor, output_grid, pack_matrix, strain_energy_at, unpack_matrix,
 )
 from .linalg import SPDFactor
 from .system import check_system, rayleigh_damping
@@ -242,14 +242,6 @@ class _HHTRun:
         if self.C is not None:
             Q = Q - self.C @ v
         return Q, qe
-
-    def strain_energy_at(self, q, t):
-        """U(q) at time t, evaluated when the energy balance is read (see :class:`Energy`)."""
-        def U():
-            if self.set_time is not None:
-                self.set_time(t)
-            return self.s.strain_energy(q)
-        return U
 
     def kinetic(self, v):
         return 0.5 * float(v @ (self.M @ v))
@@ -519,7 +511,7 @@ class _HHTRun:
         Q1, Qe1 = info["forces"] if "forces" in info else self.forces(q1, v1, t1)
         dW = 0.5 * float((self.Qe + Qe1) @ (q1 - self.q))
         dD = 0.5 * h * (self.damping_power(self.v) + self.damping_power(v1))
-        self.energy.update(self.kinetic(v1), self.strain_energy_at(q1, t1), dW, dD)
+        self.energy.update(self.kinetic(v1), strain_energy_at(self.s, q1, t1), dW, dD)
         t_old, q_old, v_old, a_old = self.t, self.q, self.v, self.a
         self.t, self.q, self.v, self.a, self.Q, self.Qe = t1, q1, v1, a1, Q1, Qe1
         self.K_fresh = False

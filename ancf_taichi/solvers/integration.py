@@ -172,6 +172,17 @@ def check_state(state, integrator: str, n: int) -> None:
         raise InputError(f"the resume state has {np.asarray(state['q']).shape} coordinates, the system {n}")
 
 
+def strain_energy_at(system, q, t):
+    """U(q) at time t as a callable, for :meth:`Energy.update`: evaluated when the balance is read, with
+    the system's time set first where its constraints move (``set_time``)."""
+    def U():
+        set_time = getattr(system, "set_time", None)
+        if set_time is not None:
+            set_time(t)
+        return system.strain_energy(q)
+    return U
+
+
 class Energy:
     """Running energy balance ``T + U + D + E_num = T0 + U0 + W``.
 
