@@ -84,10 +84,7 @@ def element_laminates(mesh, bd, thickness_at: str = "mean") -> list[Laminate]:
     kp, part, s_el, nd_el = info["keypoints"], info["part"], info["element_s"], info["element_nd"]
     layers = {ly.name: ly for ly in bd.layers}
     web_names = info["part_names"][2:]
-    filler = getattr(kp.opt, "te_filler", "none")
-    if filler != "none" and filler not in bd.materials:
-        raise InputError(f"geometry.te_filler = {filler!r} is not 'none' or a material of the file "
-                         f"{sorted(bd.materials)}")
+    filler = kp.opt.te_filler  # a material of the file or "none" (checked by windio_mesh)
     plies: dict = {}
     cache: dict = {}
     half = 0.5 * mesh.size[:, 1] / bd.length  # half the span extent of each element, in s
