@@ -17,6 +17,9 @@ compare the package against numbers it does not compute itself.
 * :func:`twisted_beam` - Euler-Bernoulli beam of the ruled, twisted blade (bending in two planes,
   section stiffness rotated and scaled along the span), Hermite beam elements: gravity deflection of the
   axis and the bending frequencies; :func:`blade_beam` builds it from a blade mesh's section curves.
+* :func:`donnell_panel` - natural frequencies of a circular cylindrical panel with shear-diaphragm edges
+  by Donnell-Mushtari shell theory, in-plane inertia kept (Leissa 1973, *Vibration of Shells*, NASA
+  SP-288, Sec. 2.3).
 """
 from __future__ import annotations
 
@@ -322,3 +325,27 @@ def rotating_cantilever(lam: float, n_modes: int = 3, *, lag: bool = False, hub:
     if lag:
         ev = ev - lam**2
     return np.sqrt(ev)
+
+
+def donnell_panel(length: float, radius: float, angle: float, h: float, E: float, nu: float, rho: float,
+                  count: int = 6, max_half_waves: int = 8):
+    """The lowest ``count`` natural frequencies (Hz) of a circular cylindrical panel (axial length
+    ``length``, arc ``radius * angle``) whose four edges are shear diaphragms, with their half-wave
+    numbers: [(f, m, n), ...] ascending.
+
+    Donnell-Mushtari equations (Leissa 1973, Eqs 2.3.1 and 2.3.4), x axial and s = R theta around,
+    lambda = rho (1 - nu^2) omega^2 / E. With u = A cos(a x) sin(b s), v = B sin(a x) cos(b s),
+    w = C sin(a x) sin(b s), a = m pi / length, b = n pi / (radius angle), they become the symmetric
+    3 x 3 eigenproblem of the matrix in the code; the smallest root of each (m, n) is the transverse
+    mode's (the two others are the in-plane modes, hundreds of times higher here).
+    """
+    k, out = h * h / 12.0, []
+    for m in range(1, max_half_waves + 1):
+        for n in range(1, max_half_waves + 1):
+            a, b = m * math.pi / length, n * math.pi / (radius * angle)
+            L = np.array([[a * a + (1 - nu) / 2 * b * b, (1 + nu) / 2 * a * b, -nu * a / radius],
+                          [(1 + nu) / 2 * a * b, (1 - nu) / 2 * a * a + b * b, -b / radius],
+                          [-nu * a / radius, -b / radius, 1 / radius**2 + k * (a * a + b * b) ** 2]])
+            lam = float(np.linalg.eigvalsh(L)[0])
+            out.append((math.sqrt(lam * E / (rho * (1 - nu * nu))) / (2 * math.pi), m, n))
+    return sorted(out)[:count]

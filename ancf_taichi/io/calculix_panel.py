@@ -1,0 +1,82 @@
+"""CalculiX deck of the cylindrical panel of ``geometry/panel.py`` with shear-diaphragm edges: the
+independent FE model of the curved-shell verification (docs/verification.md Sec. 1.4).
+
+The shell mesh is CalculiX's own: ``nx`` by ``ny`` S8R (or S4) shells with their nodes on the exact
+cylinder (not sampled from the ANCF interpolation). Edge conditions as in ``geometry/panel.py``: on the
+curved edges the global y and z translations are held; the straight edges' nodes carry a cylindrical
+``*TRANSFORM`` about the x axis (local 1 radial, 2 circumferential, 3 axial) and hold local 1 and 3;
+the four corners hold all three translations; no rotation is held. The section is a composite one with
+the laminate's plies (the isotropic shorthand is a one-ply laminate): one orientation per element with
+local x along the panel axis (the plies' fibre reference, as on the ANCF side) and local y along the
+circumferential tangent, plies in reverse order and OFFSET = 0.5 - z_top / h, as the blade decks write
+them (``calculix_deck.composite_lines``).
+"""
+from __future__ import annotations
+
+import math
+
+from .calculix_deck import _fmt, _id_lines, _material_lines
+
+PANEL_ELEMENTS = ("S8R", "S4")
+
+
+def panel_deck(length: float, radius: float, angle: float, nx: int, ny: int, laminate, *, n_modes: int = 10,
+               element: str = "S8R", transverse_shear: str = "file") -> str:
+    """The ``.inp`` text of a ``*FREQUENCY`` step with ``n_modes`` modes (``laminate``: a
+    materials.Laminate whose fibre reference is the panel axis; ``transverse_shear`` as in
+    ``calculix_deck._material_lines``)."""
+    if element not in PANEL_ELEMENTS:
+        raise ValueError(f"element = {element!r}; allowed {list(PANEL_ELEMENTS)}")
+    gx, gy = 2 * nx, 2 * ny
+    ids: dict = {}
+    lines = ["*HEADING", f"cylindrical panel, shear diaphragms: L = {length:g}, R = {radius:g}, "
+             f"angle = {angle:g} rad, {nx} x {ny} {element}", "*NODE, NSET=NALL"]
+    for i in range(gx + 1):
+        for j in range(gy + 1):
+            if (element == "S8R" and i % 2 and j % 2) or (element == "S4" and (i % 2 or j % 2)):
+                continue  # S8R has no centre node; S4 only the corners
+            ids[i, j] = len(ids) + 1
+            t = -angle / 2 + angle * j / gy
+            lines.append(f"{ids[i, j]}, {_fmt(length * i / gx)}, {_fmt(radius * math.sin(t))}, "
+                         f"{_fmt(radius * math.cos(t))}")
+    lines.append(f"*ELEMENT, TYPE={element}, ELSET=PANEL")
+    for a in range(nx):
+        for c in range(ny):
+            i, j = 2 * a, 2 * c
+            nodes = [ids[i, j], ids[i + 2, j], ids[i + 2, j + 2], ids[i, j + 2]]  # normal radially outward
+            if element == "S8R":
+                nodes += [ids[i + 1, j], ids[i + 2, j + 1], ids[i + 1, j + 2], ids[i, j + 1]]
+            lines.append(f"{a * ny + c + 1}, " + ", ".join(map(str, nodes)))
+    sets = {"CURVED": [n for (i, j), n in ids.items() if i in (0, gx) and j not in (0, gy)],
+            "STRAIGHT": [n for (i, j), n in ids.items() if j in (0, gy) and i not in (0, gx)],
+            "CORNERS": [n for (i, j), n in ids.items() if i in (0, gx) and j in (0, gy)]}
+    for name, members in sets.items():
+        lines += [f"*NSET, NSET={name}"] + _id_lines(sorted(n - 1 for n in members))  # 0-based in
+    lines += ["*TRANSFORM, NSET=STRAIGHT, TYPE=C", "0., 0., 0., 1., 0., 0.",
+              "*BOUNDARY", "CURVED, 2, 3", "STRAIGHT, 1, 1", "STRAIGHT, 3, 3", "CORNERS, 1, 3"]
+    mats = {}
+    for p in laminate.plies:
+        mats.setdefault(p.material.name, p.material)
+    mat_id = {name: f"PLY_{k + 1}" for k, name in enumerate(mats)}
+    for name, m in mats.items():
+        lines += _material_lines(mat_id[name], m, transverse_shear)
+    offset = 0.5 - laminate.z_reference / laminate.thickness
+    for a in range(nx):
+        for c in range(ny):
+            k = a * ny + c + 1
+            t = -angle / 2 + angle * (c + 0.5) / ny
+            ors = {}
+            for p in laminate.plies:
+                if p.angle_deg in ors:
+                    continue
+                ors[p.angle_deg] = f"OR{k}_{len(ors) + 1}"
+                w = math.radians(p.angle_deg)  # fibre: cos w e_x + sin w e_theta, right-handed about n
+                e1 = (math.cos(w), math.sin(w) * math.cos(t), -math.sin(w) * math.sin(t))
+                e2 = (-math.sin(w), math.cos(w) * math.cos(t), -math.cos(w) * math.sin(t))
+                lines += [f"*ORIENTATION, NAME={ors[p.angle_deg]}, SYSTEM=RECTANGULAR",
+                          ", ".join(_fmt(v) for v in e1 + e2)]
+            lines += [f"*ELSET, ELSET=C{k}", f"{k},", f"*SHELL SECTION, ELSET=C{k}, COMPOSITE, OFFSET={_fmt(offset)}"]
+            lines += [f"{_fmt(p.thickness)}, , {mat_id[p.material.name]}, {ors[p.angle_deg]}"
+                      for p in reversed(laminate.plies)]
+    lines += ["*STEP", "*FREQUENCY", f"{int(n_modes)}", "*END STEP"]
+    return "\n".join(lines) + "\n"
