@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import logging
+import textwrap
 
 log = logging.getLogger(__name__)
 
@@ -118,9 +119,12 @@ def _memoise_source_positions() -> None:
     so the messages are the same strings as before.
     """
     try:
+        from taichi.lang.ast import ast_transformer_utils
         from taichi.lang.ast.ast_transformer_utils import ASTTransformerContext
     except ImportError:  # pragma: no cover - another Taichi layout: leave it alone
         return
+    if getattr(ast_transformer_utils, "TextWrapper", None) is textwrap.TextWrapper:
+        ast_transformer_utils.TextWrapper = ShortLineWrapper  # the same lines, faster (below)
     original = ASTTransformerContext.get_pos_info
     if getattr(original, "_ancf_memoised", False):
         return
@@ -137,6 +141,24 @@ def _memoise_source_positions() -> None:
 
     get_pos_info._ancf_memoised = True
     ASTTransformerContext.get_pos_info = get_pos_info
+
+
+class ShortLineWrapper(textwrap.TextWrapper):
+    """``textwrap.TextWrapper`` whose ``wrap`` answers a short line of plain spaces and printable text
+    directly: such a line fits in ``width`` and is not split, and with the default options TextWrapper
+    only drops its trailing spaces (its leading ones stay: the paragraph starts there), or returns no
+    line at all when the text is blank. Everything else goes to TextWrapper. Taichi's source-position
+    messages wrap two such lines for each of the thousands of source nodes its front end visits (about
+    a tenth of the kernels' first calls in a fresh process, docs/performance.md); the lines are the same
+    (``tests/test_runtime.py`` compares them on this package's kernel sources)."""
+
+    def wrap(self, text):
+        if (len(text) <= self.width and text.isascii() and text.isprintable() and self.expand_tabs
+                and self.replace_whitespace and self.drop_whitespace and not self.initial_indent
+                and not self.subsequent_indent and self.max_lines is None):
+            stripped = text.rstrip(" ")
+            return [stripped] if stripped.strip(" ") else []
+        return super().wrap(text)
 
 
 def _memoise_function_sources(kernel_impl=None) -> None:

@@ -555,7 +555,8 @@ class ThinPlateKernels:
         if self.assembly == "atomic":
             self._force.fill(0.0)
         self._timed("force", self._force_launch)
-        self._energy_sum = float(np.sum(self._We, dtype=np.float64))  # in element order: reproducible
+        We = self._We if isinstance(self._We, np.ndarray) else self._We.to_numpy()
+        self._energy_sum = float(We.sum(dtype=np.float64))  # in element order: reproducible
         self._energy_q = np.array(q_full, dtype=np.float64)
         return self._force.astype(np.float64)  # a copy: the buffer is the next launch's output
 

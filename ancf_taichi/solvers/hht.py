@@ -49,6 +49,7 @@ solved for a1 by modified Newton with the iteration matrix
 from __future__ import annotations
 
 import logging
+import math
 import time as _time
 from typing import Callable
 
@@ -74,6 +75,17 @@ NEWTON_LIMIT_RELAX = 1.05
 NEWTON_FAILURE_FACTOR = 0.5
 #: first Newton iterates of a1 (:meth:`_HHTRun.predict`)
 PREDICTORS = ("split", "extrapolated")
+#: below this many free coordinates the run multiplies by dense copies of M, C and K_J: a scipy.sparse
+#: product costs ~15 us of dispatch whatever its size, most of it on small models (4-6 products a step;
+#: docs/performance.md, "Fourth round")
+DENSE_PRODUCTS_BELOW = 400
+
+
+def _product_operator(A):
+    """What the run multiplies by for A: A itself, or a dense copy below DENSE_PRODUCTS_BELOW."""
+    if A is None or A.shape[0] >= DENSE_PRODUCTS_BELOW:
+        return A
+    return A.toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
 
 class HHTAlpha:
     """HHT-alpha integrator with error control and modified Newton (see the module docstring).
@@ -245,6 +257,7 @@ class _HHTRun:
         self.m = method
         self.s = system
         self.M, self.Mf, self.C = M, Mf, C
+        self.M_op, self.C_op = _product_operator(M), _product_operator(C)  # for products only
         self.times = times
         self.observer = observer
         self.checkpoint = checkpoint
@@ -252,7 +265,7 @@ class _HHTRun:
         self.progress = progress
         self.count = dict.fromkeys(_COUNTERS, 0)
         # iteration matrix: K_J (tangent), h_J (step it was factorised for), its factor
-        self.K_J = None
+        self.K_J = self.K_J_op = None
         self.h_J = None
         self.J = None
         self._J_last = None  # the last factor of J, whose storage the next factorisation takes over
@@ -269,14 +282,14 @@ class _HHTRun:
         self.count["force_evaluations"] += 1
         Q = qk + qe
         if self.C is not None:
-            Q = Q - self.C @ v
+            Q = Q - self.C_op @ v
         return Q, qe
 
     def kinetic(self, v):
-        return 0.5 * float(v @ (self.M @ v))
+        return 0.5 * float(v @ (self.M_op @ v))
 
     def damping_power(self, v):
-        return 0.0 if self.C is None else float(v @ (self.C @ v))
+        return 0.0 if self.C is None else float(v @ (self.C_op @ v))
 
     def start(self, t0, q, v):
         self.t0 = self.t = float(t0)
@@ -335,6 +348,7 @@ class _HHTRun:
         else:
             self.next_out = int(np.searchsorted(self.times, self.t, side="right"))
         self.K_J = unpack_matrix("K_J", st)
+        self.K_J_op = _product_operator(self.K_J)
         h_J = float(st["h_J"])
         self.h_J = None if np.isnan(h_J) else h_J
         self.K_fresh = bool(st["K_fresh"])
@@ -363,6 +377,7 @@ class _HHTRun:
         if self.set_time is not None:
             self.set_time(t_at)
         self.K_J = sp.csr_matrix(self.s.stiffness(q_at), dtype=float)
+        self.K_J_op = _product_operator(self.K_J)
         self.count["tangent_evaluations"] += 1
         self.K_fresh = True
         self.need_tangent = False
@@ -400,11 +415,11 @@ class _HHTRun:
         if self.m.predictor == "extrapolated":
             return self.a.copy()
         g = 1.0 + self.m.alpha
-        rhs = g * (self.K_J @ (q_base - self.q))
+        rhs = g * (self.K_J_op @ (q_base - self.q))
         if self.C is not None:
-            rhs = rhs + g * (self.C @ (v_base - self.v))
+            rhs = rhs + g * (self.C_op @ (v_base - self.v))
         d = self.J.solve(self.Q - rhs) - self.a
-        return self.a + d - self.J.solve(self.M @ d)
+        return self.a + d - self.J.solve(self.M_op @ d)
 
     def newton(self, h, t1, full=False):
         """Modified Newton on a1 (``full``: Newton, the tangent re-evaluated at every iterate). Returns
@@ -432,9 +447,9 @@ class _HHTRun:
             q1 = q_base + (be * h * h) * a1
             v1 = v_base + (ga * h) * a1
             Q1, Qe1 = self.forces(q1, v1, t1)
-            R = self.M @ a1 - (1.0 + al) * Q1 + al * self.Q
-            rn = float(np.linalg.norm(R))
-            if k == 0 and m.predictor == "split" and not rn <= float(np.linalg.norm(self.Q)):
+            R = self.M_op @ a1 - (1.0 + al) * Q1 + al * self.Q
+            rn = math.sqrt(R @ R)  # as np.linalg.norm: nan or inf for a non-finite R
+            if k == 0 and m.predictor == "split" and not rn <= math.sqrt(self.Q @ self.Q):
                 # |R(a_n)| above |Q_n|: a_n has driven unresolved stiff modes out of balance (their force
                 # raised (omega h)^2 / 2 times); try the split predictor and keep the smaller residual
                 # (the split's correction uses K_J, which a large rotation since the tangent turns
@@ -443,8 +458,8 @@ class _HHTRun:
                 q_s = q_base + (be * h * h) * a_s
                 v_s = v_base + (ga * h) * a_s
                 Q_s, Qe_s = self.forces(q_s, v_s, t1)
-                R_s = self.M @ a_s - (1.0 + al) * Q_s + al * self.Q
-                rn_s = float(np.linalg.norm(R_s))
+                R_s = self.M_op @ a_s - (1.0 + al) * Q_s + al * self.Q
+                rn_s = math.sqrt(R_s @ R_s)
                 if rn_s < rn or not np.isfinite(rn):
                     a1, q1, v1, Q1, Qe1, R, rn = a_s, q_s, v_s, Q_s, Qe_s, R_s, rn_s
                     self.count["split_predictions"] += 1
@@ -456,7 +471,8 @@ class _HHTRun:
             da = -self.J.solve(R)
             self.count["newton_iterations"] += 1
             a1 = a1 + da
-            dnorm = float(np.sqrt(np.sum(((be * h * h) * da / w) ** 2) / n))
+            x = da / w
+            dnorm = (be * h * h) * math.sqrt(float(x @ x) / n)
             if not np.isfinite(dnorm):
                 return False, None, dict(reason="non-finite Newton increment", residual=rn, iterations=k + 1)
             dnorms.append(dnorm)
@@ -489,9 +505,9 @@ class _HHTRun:
                 # the force at the accepted iterate, linearised from the last evaluated one: Q(q1) =
                 # Q(q1 - dq) - K dq - C dv with the iteration matrix's K (a correction below the Newton
                 # tolerance); saves the end-of-step force call, a third of the calls of a converged step
-                dQ = self.K_J @ ((be * h * h) * da)
+                dQ = self.K_J_op @ ((be * h * h) * da)
                 if self.C is not None:
-                    dQ = dQ + self.C @ ((ga * h) * da)
+                    dQ = dQ + self.C_op @ ((ga * h) * da)
                 return True, (a1, q1, v1), dict(iterations=k + 1, theta=theta_max, residual=rn,
                                                 forces=(Q1 - dQ, Qe1))
         return False, None, dict(
@@ -547,8 +563,8 @@ class _HHTRun:
                 # filtered by J^-1 M (as Radau5 filters its estimate by (I - h gamma J)^-1): unchanged in
                 # the resolved modes, divided by 1 + (1 + alpha) beta (omega h)^2 in the unresolved stiff
                 # ones, whose Newton-residual noise would otherwise drive h down without end at alpha = 0
-                e = self.J.solve(self.M @ e)
-                err = float(np.sqrt(np.mean((e / w) ** 2)))
+                e = self.J.solve(self.M_op @ e) / w
+                err = math.sqrt(float(e @ e) / e.size)
                 fac = 2.0 if err == 0.0 else min(2.0, max(0.2, m.safety * err ** (-1.0 / 3.0)))
                 if err > 1.0:
                     if h > hmin_eps:
