@@ -44,3 +44,20 @@ def test_unknown_figure_is_refused(tmp_path):
     worker = PlotWorker(None)
     with pytest.raises(ValueError, match="plot_load_path"):
         worker.draw("plot_load_path", {}, tmp_path / "x.png")
+
+
+def test_submit_returns_before_the_figure_and_result_collects_it(tmp_path):
+    """submit sends the request and returns while the worker draws (a transient writes its other files
+    meanwhile); result waits for the PNG. A worker killed after the request still gives the figure."""
+    t, disp = _history()
+    own = plot_tip_history(t, disp, tmp_path / "own.png", title="history")
+    worker = PlotWorker.start()
+    worker.submit("plot_tip_history", tip_history_arrays(t, disp), tmp_path / "worker.png", title="history")
+    assert worker.proc is not None  # not waited for
+    out = worker.result()
+    np.testing.assert_array_equal(_pixels(out), _pixels(own))
+    assert not list(tmp_path.glob(".plot_request.*"))
+    late = PlotWorker.start()
+    late.submit("plot_tip_history", tip_history_arrays(t, disp), tmp_path / "late.png", title="history")
+    late.proc.kill()
+    np.testing.assert_array_equal(_pixels(late.result()), _pixels(own))

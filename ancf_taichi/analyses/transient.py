@@ -330,14 +330,22 @@ def run_transient(case, *, resume: bool = False, progress: bool = True, model=No
         from ..viz.plot_worker import tip_history_arrays
 
         U = np.array(rec.u)
-        plotter.draw("plot_tip_history", tip_history_arrays(rec.t, {n: U[:, i] for i, n in enumerate(rec.names)}),
-                     out / "tip_deflection.png", title=f"{case.name}: transverse deflection of the tip points")
+        plotter.submit("plot_tip_history", tip_history_arrays(rec.t, {n: U[:, i] for i, n in enumerate(rec.names)}),
+                       out / "tip_deflection.png", title=f"{case.name}: transverse deflection of the tip points")
     elif plotter is not None:
         plotter.close()
+        plotter = None
     stats = dict(stats)
     timings["total_s"] = time.perf_counter() - t_start
     stats["timings"] = timings
-    summary = rec.flush(status, stats, message)
+    try:
+        summary = rec.flush(status, stats, message)  # while the worker draws
+    except BaseException:
+        if plotter is not None:
+            plotter.close()
+        raise
+    if plotter is not None:
+        plotter.result()
     if status == "failed":
         raise SolverError(message + f" (results up to t = {summary['t_reached']:.6g} s written in {out})")
     return summary

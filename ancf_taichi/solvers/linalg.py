@@ -24,6 +24,7 @@ import logging
 import numpy as np
 import scipy.linalg as sla
 from scipy.linalg.lapack import dpbtrs as _pbtrs
+from scipy.linalg.lapack import dpotrs as _potrs
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
@@ -370,7 +371,12 @@ class SPDFactor:
             raise SolverError("this factor gave its storage to a later SPDFactor(..., reuse=it)")
         if self._perm is None:
             if self.method == "dense-cholesky":
-                return sla.cho_solve(self._cho, b, check_finite=False)
+                # LAPACK's solve itself (cho_solve's batching wrapper costs ~25 us a call: a third of a
+                # small model's Newton iteration)
+                x, info = _potrs(self._cho[0], b, lower=int(self._cho[1]))
+                if info != 0:  # pragma: no cover - only for invalid arguments
+                    raise RuntimeError(f"LAPACK ?potrs failed, info = {info}")
+                return x
             return sla.lu_solve(self._lu, b, check_finite=False)
         if self.method == "supernodal-cholesky":  # CHOLMOD applies its own permutation
             import cvxopt

@@ -8,9 +8,10 @@ other core, and then waits on its standard input for one request: the path of an
 figure's arrays and a JSON line naming the figure function of :mod:`ancf_taichi.viz.plots` and its keyword
 arguments. It draws, writes the PNG atomically (plots._save), answers ``ok`` and exits.
 
-:meth:`PlotWorker.draw` sends the request and waits; if the worker is gone, answers anything else or
-takes longer than ``timeout`` seconds, the figure is drawn in this process instead, so a figure is never
-lost to the worker. The child runs in its own session (a Ctrl-C in the terminal interrupts the run, not
+:meth:`PlotWorker.submit` sends the request and returns (a transient run then writes its result files
+while the worker draws), :meth:`PlotWorker.result` waits for the figure; :meth:`PlotWorker.draw` is the
+two in turn. If the worker is gone, answers anything else or takes longer than ``timeout`` seconds, the
+figure is drawn in this process instead, so a figure is never lost to the worker. The child runs in its own session (a Ctrl-C in the terminal interrupts the run, not
 the worker) and exits when its standard input closes, i.e. when the parent ends or dies.
 """
 from __future__ import annotations
@@ -35,10 +36,11 @@ _PRESTARTED: list = []  # a worker spawned early by the CLI (prestart), handed t
 
 
 class PlotWorker:
-    """Handle of one worker process; :meth:`draw` may be called once."""
+    """Handle of one worker process; :meth:`draw` (or :meth:`submit` and :meth:`result`) once."""
 
     def __init__(self, proc: subprocess.Popen | None):
         self.proc = proc
+        self._request = None
 
     @classmethod
     def prestart(cls) -> None:
@@ -77,25 +79,47 @@ class PlotWorker:
 
     def draw(self, figure: str, arrays: dict, path, timeout: float = 120.0, **kwargs) -> Path:
         """Draw ``figure`` (a name in FIGURES) with the numpy ``arrays`` and JSON-able ``kwargs`` into
-        ``path``; in-process when the worker fails."""
+        ``path``; in-process when the worker fails. (:meth:`submit` then :meth:`result`.)"""
+        self.submit(figure, arrays, path, **kwargs)
+        return self.result(timeout)
+
+    def submit(self, figure: str, arrays: dict, path, **kwargs) -> None:
+        """Send the request and return at once: the caller works on (writes its other files) while the
+        worker draws; :meth:`result` collects the figure."""
         if figure not in FIGURES:
             raise ValueError(f"figure {figure!r} is not one of {FIGURES}")
         path = Path(path)
-        if self.proc is not None and self.proc.poll() is None:
-            fd, npz = tempfile.mkstemp(prefix=".plot_request.", suffix=".npz", dir=path.parent)
-            os.close(fd)
-            try:
-                np.savez(npz, **arrays)
-                request = {"figure": figure, "npz": npz, "path": str(path), "kwargs": kwargs}
-                answer, _ = self.proc.communicate(json.dumps(request) + "\n", timeout=timeout)
-                self.proc = None  # communicate waited for its exit
-                if answer.strip() == "ok" and path.exists():
-                    return path
-                log.debug("plot worker answered %r; drawing in-process", answer.strip()[-200:])
-            except (OSError, ValueError, subprocess.TimeoutExpired) as exc:
-                log.debug("plot worker failed (%s); drawing in-process", exc)
-                self.close()
-            finally:
+        self._request = (figure, arrays, path, kwargs, None)
+        if self.proc is None or self.proc.poll() is not None:
+            return
+        fd, npz = tempfile.mkstemp(prefix=".plot_request.", suffix=".npz", dir=path.parent)
+        os.close(fd)
+        self._request = (figure, arrays, path, kwargs, npz)
+        try:
+            np.savez(npz, **arrays)
+            request = {"figure": figure, "npz": npz, "path": str(path), "kwargs": kwargs}
+            self.proc.stdin.write(json.dumps(request) + "\n")
+            self.proc.stdin.close()  # one request; the worker reads it and exits after answering
+        except (OSError, ValueError) as exc:
+            log.debug("plot worker failed (%s); drawing in-process", exc)
+            self.close()
+
+    def result(self, timeout: float = 120.0) -> Path:
+        """The path of the submitted figure, waiting up to ``timeout`` seconds for the worker; drawn in
+        this process if the worker is gone, answers anything else or takes longer."""
+        figure, arrays, path, kwargs, npz = self._request
+        try:
+            if self.proc is not None:
+                try:
+                    answer, _ = self.proc.communicate(timeout=timeout)
+                    self.proc = None  # communicate waited for its exit
+                    if answer.strip() == "ok" and path.exists():
+                        return path
+                    log.debug("plot worker answered %r; drawing in-process", answer.strip()[-200:])
+                except (OSError, ValueError, subprocess.TimeoutExpired) as exc:
+                    log.debug("plot worker failed (%s); drawing in-process", exc)
+        finally:
+            if npz is not None:
                 Path(npz).unlink(missing_ok=True)
         self.close()
         from . import plots
