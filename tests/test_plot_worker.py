@@ -25,7 +25,7 @@ def test_worker_draws_the_same_figure_as_the_process_itself(tmp_path):
     worker = PlotWorker.start()
     assert worker.proc is not None
     out = worker.draw("plot_tip_history", tip_history_arrays(t, disp), tmp_path / "worker.png", title="history")
-    assert worker.proc is None  # done: the worker has exited
+    assert worker.proc is None and worker.drawn_by == "worker"  # done: the worker drew it and exited
     np.testing.assert_array_equal(_pixels(out), _pixels(own))
     assert not list(tmp_path.glob(".plot_request.*"))  # the request file is removed
 
@@ -36,6 +36,7 @@ def test_a_dead_worker_still_gives_the_figure(tmp_path):
     worker.proc.kill()
     worker.proc.wait()
     out = worker.draw("plot_tip_history", tip_history_arrays(t, disp), tmp_path / "fig.png", title="history")
+    assert worker.drawn_by == "process"
     own = plot_tip_history(t, disp, tmp_path / "own.png", title="history")
     np.testing.assert_array_equal(_pixels(out), _pixels(own))
 
@@ -55,9 +56,11 @@ def test_submit_returns_before_the_figure_and_result_collects_it(tmp_path):
     worker.submit("plot_tip_history", tip_history_arrays(t, disp), tmp_path / "worker.png", title="history")
     assert worker.proc is not None  # not waited for
     out = worker.result()
+    assert worker.drawn_by == "worker"  # not the in-process fallback
     np.testing.assert_array_equal(_pixels(out), _pixels(own))
     assert not list(tmp_path.glob(".plot_request.*"))
     late = PlotWorker.start()
     late.submit("plot_tip_history", tip_history_arrays(t, disp), tmp_path / "late.png", title="history")
     late.proc.kill()
     np.testing.assert_array_equal(_pixels(late.result()), _pixels(own))
+    assert late.drawn_by == "process"

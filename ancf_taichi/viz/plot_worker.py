@@ -41,6 +41,7 @@ class PlotWorker:
     def __init__(self, proc: subprocess.Popen | None):
         self.proc = proc
         self._request = None
+        self.drawn_by = None  # "worker" or "process" once the figure is drawn
 
     @classmethod
     def prestart(cls) -> None:
@@ -99,7 +100,7 @@ class PlotWorker:
             np.savez(npz, **arrays)
             request = {"figure": figure, "npz": npz, "path": str(path), "kwargs": kwargs}
             self.proc.stdin.write(json.dumps(request) + "\n")
-            self.proc.stdin.close()  # one request; the worker reads it and exits after answering
+            self.proc.stdin.flush()  # the worker reads it now; communicate() closes the pipe
         except (OSError, ValueError) as exc:
             log.debug("plot worker failed (%s); drawing in-process", exc)
             self.close()
@@ -114,6 +115,7 @@ class PlotWorker:
                     answer, _ = self.proc.communicate(timeout=timeout)
                     self.proc = None  # communicate waited for its exit
                     if answer.strip() == "ok" and path.exists():
+                        self.drawn_by = "worker"
                         return path
                     log.debug("plot worker answered %r; drawing in-process", answer.strip()[-200:])
                 except (OSError, ValueError, subprocess.TimeoutExpired) as exc:
@@ -124,6 +126,7 @@ class PlotWorker:
         self.close()
         from . import plots
 
+        self.drawn_by = "process"
         return getattr(plots, figure)(**_unpack(arrays), path=path, **kwargs)
 
     def close(self):
