@@ -13,14 +13,25 @@ and process CPU) with the peak resident memory after it:
 The resolution (``--sections`` span sections, ``--around`` elements around the section) should be the
 one the convergence table of docs/windio.md gives for f1-f6 within 1 %. Prints a table and writes JSON.
 
+``--continue-from CHECKPOINT`` continues the transient from the ``checkpoint.npz`` of an earlier run of
+this script (one stopped before ``--t-end``) instead of starting it from rest. The checkpoint's case must be
+this run's case: only its output folder may differ, and solver keys added to the case file after the
+checkpoint was written, if their values here are the ones the older code used without them
+(``LATER_SOLVER_KEYS``). The JSON records where the transient was continued from.
+
+SIGTERM and Ctrl-C stop the transient the way Ctrl-C stops ``ancf-blade run``: the results so far and the
+checkpoint are written, and the JSON is still written.
+
 Usage::
 
     python benchmarks/windio_blade.py [--turbine IEA-15-240-RWT] [--sections 30] [--around 32]
-           [--t-end 10] [--skip transient] [--out benchmarks/results/windio_blade_latest.json]
+           [--t-end 10] [--skip transient] [--continue-from DIR/transient/checkpoint.npz]
+           [--out benchmarks/results/windio_blade_latest.json]
 """
 import argparse
 import os
 import resource
+import signal
 import sys
 import tempfile
 import time
@@ -30,6 +41,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 DEFAULT_OUT = Path(__file__).resolve().parent / "results" / "windio_blade_latest.json"
 STAGES = ("modes", "linear", "nonlinear", "transient")
+#: the transient's patient Newton (a tangent and a factorisation cost ~30 iterations on these blades)
+TRANSIENT_SOLVER = {"max_newton": 20, "refresh_iterations": 12, "refresh_contraction": 0.9}
+#: solver keys that entered the case file after ee7a219, with the values ee7a219 used without them
+#: (its HHT defaults): a checkpoint written then continues with them
+LATER_SOLVER_KEYS = dict(TRANSIENT_SOLVER)
 
 
 def peak_rss_mb() -> float:
@@ -43,6 +59,39 @@ def timed(fn):
                  "peak_rss_mb": peak_rss_mb()}
 
 
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def continued_checkpoint(path: Path, case) -> dict:
+    """Copy the checkpoint ``path`` into ``case``'s output folder with ``case``'s TOML, after checking that
+    it was written for the same case (output folder and ``LATER_SOLVER_KEYS`` aside); what it held."""
+    import tomllib
+
+    import numpy as np
+
+    from ancf_taichi.io.case_toml import case_to_toml
+    from ancf_taichi.io.results import read_npz, write_npz
+
+    data = read_npz(path)
+    old, new = tomllib.loads(str(data["case_toml"])), tomllib.loads(case_to_toml(case))
+    old["output"]["dir"] = new["output"]["dir"]
+    for key, value in LATER_SOLVER_KEYS.items():
+        old["solver"].setdefault(key, value)
+    if old != new:
+        diff = sorted(f"{sec}.{k}" for sec in set(old) | set(new)
+                      for k in set(old.get(sec, {})) | set(new.get(sec, {}))
+                      if old.get(sec, {}).get(k) != new.get(sec, {}).get(k))
+        sys.exit(f"--continue-from {path}: the checkpoint belongs to another case (differs in {', '.join(diff)})")
+    out = Path(case.output.dir)
+    out.mkdir(parents=True, exist_ok=True)
+    data["case_toml"] = np.array(case_to_toml(case))
+    write_npz(out / "checkpoint.npz", **data)
+    keep = ("t", "count_steps", "count_rejected_newton", "count_newton_iterations", "count_tangent_evaluations",
+            "count_factorisations")
+    return {"checkpoint": str(path), **{k: np.asarray(data[k]).item() for k in keep}}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--turbine", default="IEA-15-240-RWT", help="windIO file or turbine shipped with windio")
@@ -52,6 +101,8 @@ def main(argv=None) -> int:
     ap.add_argument("--load-steps", type=int, default=5)
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--skip", nargs="*", default=(), choices=STAGES)
+    ap.add_argument("--continue-from", type=Path, default=None, metavar="CHECKPOINT",
+                    help="continue the transient from this checkpoint.npz of an earlier run")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
     args = ap.parse_args(argv)
 
@@ -91,11 +142,16 @@ def main(argv=None) -> int:
     if "transient" not in args.skip:
         from ancf_taichi.analyses.transient import run_transient
 
-        # the patient Newton of windIO blades: a tangent and a factorisation cost ~30 iterations here
         solver = {"kind": "transient", "t_end": args.t_end, "dt_output": min(0.05, args.t_end / 20),
-                  "max_newton": 20, "refresh_iterations": 12, "refresh_contraction": 0.9}
+                  **TRANSIENT_SOLVER}
+        tcase = case(solver, "transient")
+        if args.continue_from is not None:
+            res["continued_from"] = continued_checkpoint(args.continue_from, tcase)
+        signal.signal(signal.SIGTERM, _raise_interrupt)  # stop as Ctrl-C does: results and checkpoint kept
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # also where the shell started it ignored
         summaries["transient"], res["stages"]["transient"] = timed(
-            lambda: run_transient(case(solver, "transient"), progress=False, model=model))
+            lambda: run_transient(tcase, resume=args.continue_from is not None, progress=False, model=model))
+        res["transient_dir"] = str(Path(tcase.output.dir))
     res["load_avg_end"] = os.getloadavg()
     for name, s in summaries.items():  # the numbers each stage produced, for the table
         keep = {k: v for k, v in s.items() if k in ("frequencies_hz", "status", "tip_displacements", "load_factor",
