@@ -79,9 +79,12 @@ def continued_checkpoint(path: Path, case) -> dict:
     for key, value in LATER_SOLVER_KEYS.items():
         old["solver"].setdefault(key, value)
     if old != new:
-        diff = sorted(f"{sec}.{k}" for sec in set(old) | set(new)
-                      for k in set(old.get(sec, {})) | set(new.get(sec, {}))
-                      if old.get(sec, {}).get(k) != new.get(sec, {}).get(k))
+        def flat(d, pre=""):
+            return {f"{pre}{k}": v for key, val in d.items()
+                    for k, v in (flat(val, f"{key}.").items() if isinstance(val, dict) else [(key, val)])}
+
+        fo, fn = flat(old), flat(new)
+        diff = sorted(k for k in set(fo) | set(fn) if fo.get(k) != fn.get(k))
         sys.exit(f"--continue-from {path}: the checkpoint belongs to another case (differs in {', '.join(diff)})")
     out = Path(case.output.dir)
     out.mkdir(parents=True, exist_ok=True)
