@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import logging
+import os
 import textwrap
 
 log = logging.getLogger(__name__)
@@ -35,6 +36,10 @@ def init_taichi(arch: str = "cpu", precision: str = "f64", **kwargs):
     ti_arch = {"cpu": ti.cpu, "cuda": ti.cuda, "vulkan": ti.vulkan, "metal": ti.metal, "gpu": ti.gpu}[arch]
     opts = dict(arch=ti_arch, default_fp=fp, default_ip=ti.i32, log_level=ti.WARN)
     opts.update(kwargs)
+    # ti.init starts a thread that asks Taichi's server for a newer version once a day, sending an id
+    # kept in ~/.taichi: no place in an engineering run (clusters without network, a CPU share and a
+    # file write at start-up). The user's own TI_SKIP_VERSION_CHECK wins.
+    os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
     ti.init(**opts)
     GENERATION[0] += 1
     got = ti.lang.impl.current_cfg().arch

@@ -44,3 +44,21 @@ def test_front_end_uses_the_short_line_wrapper_once_taichi_is_initialised():
     from taichi.lang.ast import ast_transformer_utils
 
     assert ast_transformer_utils.TextWrapper is ShortLineWrapper
+
+
+def test_taichi_version_check_is_off_unless_the_user_asks():
+    """ti.init would start a thread that asks Taichi's server for a newer version (with an id kept in
+    ~/.taichi); init_taichi turns it off by TI_SKIP_VERSION_CHECK=ON unless the variable is already set."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import os; from ancf_taichi.runtime import init_taichi; init_taichi('cpu', 'f64'); "
+            "import threading; print(os.environ.get('TI_SKIP_VERSION_CHECK'), "
+            "sum(t.name != 'MainThread' and 'check' in str(getattr(t, '_target', '')) for t in threading.enumerate()))")
+    env = {k: v for k, v in os.environ.items() if k != "TI_SKIP_VERSION_CHECK"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert out.stdout.split()[-2:] == ["ON", "0"], out.stdout + out.stderr
+    out = subprocess.run([sys.executable, "-c", code], env={**env, "TI_SKIP_VERSION_CHECK": "OFF"},
+                         capture_output=True, text=True, timeout=120)
+    assert out.stdout.split()[-2] == "OFF", out.stdout + out.stderr
