@@ -6,6 +6,8 @@ diaphragms on its four edges, 1 m along the axis and 0.6 m of arc on R = 2 m.
 2. The IEA-15 blade's outboard skin laminate (1 mm gelcoat, two 1.3 mm triax plies, the outer surface
    meshed, plies inward): ANCF against CalculiX composite S8R with the plies' transverse shear moduli
    and with them times 100 (``--transverse-shear rigid`` of the blade cross-check), over the mesh.
+3. A laminate jump: half the arc that skin, half a 34 mm glass-UD laminate (a spar cap's edge), the
+   outer surface meshed on both: ANCF against CalculiX, over the mesh.
 
     python examples/verification_shell.py [--quick]
 
@@ -36,11 +38,13 @@ def ancf_frequencies(nx, material=None, laminate=None, count=6):
     from ancf_taichi.solvers.modal import natural_modes
 
     mesh = cylindrical_panel_mesh(L, R, ANGLE, nx, nx)
-    section = None if laminate is None else LaminatedSkin(mesh, [laminate] * mesh.n_elements).shell_section()
+    if laminate is not None and not isinstance(laminate, list):
+        laminate = [laminate] * mesh.n_elements
+    section = None if laminate is None else LaminatedSkin(mesh, laminate).shell_section()
     model = Model(mesh, material or MaterialConfig(), gauss=5, section=section)
     Z = shear_diaphragm_basis(mesh)
-    K = Z.T @ model.stiffness(model.q0).toarray() @ Z
-    M = Z.T @ model.mass().toarray() @ Z
+    K = (Z.T @ model.stiffness(model.q0) @ Z).tocsr()
+    M = (Z.T @ model.mass() @ Z).tocsr()
     return natural_modes(0.5 * (K + K.T), 0.5 * (M + M.T), count)[0]
 
 
@@ -104,6 +108,21 @@ def main(argv=None):
         rows += [(f"CalculiX S8R {n} x {n}, G13 = G23 x 100", ccx_frequencies(n, skin, "rigid")) for n in ccx_meshes]
         table("Blade skin laminate (gelcoat 1 mm + triax 2 x 1.3 mm, outer surface meshed): against CalculiX "
               f"S8R {ccx_meshes[-1]} x {ccx_meshes[-1]}", f"CalculiX {ccx_meshes[-1]} x {ccx_meshes[-1]}", base, rows)
+        uni = Ply(name="glass_uni", E1=44.6e9, E2=17.0e9, G12=3.27e9, nu12=0.262, rho=1940.0, E3=16.7e9,
+                  G13=3.48e9, G23=3.5e9, nu13=0.35, nu23=0.264)
+        cap = Laminate(plies=(PlySpec(gel, 0.001, 0.0), PlySpec(tri, 0.0013, 0.0), PlySpec(uni, 0.03, 0.0),
+                              PlySpec(tri, 0.0013, 0.0)), reference="outer", ref_dir=(1.0, 0.0, 0.0))
+
+        def layup(n):
+            return [skin if j < n // 2 else cap for i in range(n) for j in range(n)]
+
+        n_top = ccx_meshes[-1]
+        base = ccx_frequencies(n_top, layup(n_top))
+        rows = [(f"ANCF {n} x {n}", ancf_frequencies(n, laminate=layup(n))) for n in ancf_meshes + (2 * ancf_meshes[-1],)]
+        rows += [(f"CalculiX S8R {n} x {n}", ccx_frequencies(n, layup(n))) for n in ccx_meshes[:-1]]
+        rows += [(f"CalculiX S8R {n} x {n}, G13 = G23 x 100", ccx_frequencies(n, layup(n), "rigid")) for n in ccx_meshes]
+        table("Laminate jump (half the arc the skin above, half a 34 mm glass-UD laminate; outer surface meshed): "
+              f"against CalculiX S8R {n_top} x {n_top}", f"CalculiX {n_top} x {n_top}", base, rows)
     else:
         print("\n(ccx not found: the laminate table needs CalculiX)")
         for name, f in rows:

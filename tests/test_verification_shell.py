@@ -31,8 +31,8 @@ def _ancf_frequencies(nx, ny, material=None, section=None, count=6):
         section = section(mesh)
     model = Model(mesh, material or MaterialConfig(), gauss=5, section=section)
     Z = shear_diaphragm_basis(mesh)
-    K = Z.T @ model.stiffness(model.q0).toarray() @ Z
-    M = Z.T @ model.mass().toarray() @ Z
+    K = (Z.T @ model.stiffness(model.q0) @ Z).toarray()
+    M = (Z.T @ model.mass() @ Z).toarray()
     return natural_modes(0.5 * (K + K.T), 0.5 * (M + M.T), count)[0]
 
 
@@ -40,7 +40,7 @@ def test_shear_diaphragm_basis_meets_the_edge_conditions():
     """Z spans exactly the displacements the conditions allow: C Z = 0, Z orthonormal, n_dofs - rank C
     columns, and an axial displacement of one curved-edge node (free on a shear diaphragm) lies in it."""
     mesh = cylindrical_panel_mesh(L, R, ANGLE, 3, 2)
-    C, Z = shear_diaphragm_conditions(mesh), shear_diaphragm_basis(mesh)
+    C, Z = shear_diaphragm_conditions(mesh), shear_diaphragm_basis(mesh).toarray()
     np.testing.assert_allclose(C @ Z, 0.0, atol=1e-12)
     np.testing.assert_allclose(Z.T @ Z, np.eye(Z.shape[1]), atol=1e-12)
     assert Z.shape[1] == mesh.n_dofs - np.linalg.matrix_rank(C)
@@ -93,3 +93,34 @@ def test_cylindrical_panel_skin_laminate_against_calculix(tmp_path):
     around = Laminate(plies=lam.plies, reference="outer", ref_dir=(0.0, 1.0, 0.0))
     f_around = _ancf_frequencies(8, 8, section=lambda mesh: LaminatedSkin(mesh, [around] * mesh.n_elements).shell_section())
     assert np.max(np.abs(f_around[:5] / f_ccx[:5] - 1)) > 0.05
+
+
+UNI = Ply(name="glass_uni", E1=44.6e9, E2=17.0e9, G12=3.27e9, nu12=0.262, rho=1940.0, E3=16.7e9, G13=3.48e9,
+          G23=3.5e9, nu13=0.35, nu23=0.264)  # IEA-15-240-RWT.yaml, "glass_uni"
+
+
+@needs_ccx
+def test_laminate_jump_converges_from_above_at_first_order(tmp_path):
+    """Half the arc the thin skin, half a 34 mm UD laminate (a spar cap's edge), both with the outer
+    surface meshed: the reference surface is continuous, the laminate's offset and stiffness jump.
+    CalculiX's C0 shells take the jump as it is; the ANCF element carries the position gradients
+    across element edges, so the membrane strain cannot jump there, and near the jump the element is
+    too stiff: f1 comes out above CalculiX's and converges at first order (measured +4.6, +1.8, +0.7 %
+    at 8, 16, 32 elements a side against CalculiX S8R 16 x 16; docs/verification.md Sec. 1.4)."""
+    thin = Laminate(plies=(PlySpec(GELCOAT, 0.001, 0.0), PlySpec(TRIAX, 0.0013, 0.0), PlySpec(TRIAX, 0.0013, 0.0)),
+                    reference="outer", ref_dir=(1.0, 0.0, 0.0))
+    cap = Laminate(plies=(PlySpec(GELCOAT, 0.001, 0.0), PlySpec(TRIAX, 0.0013, 0.0), PlySpec(UNI, 0.03, 0.0),
+                          PlySpec(TRIAX, 0.0013, 0.0)), reference="outer", ref_dir=(1.0, 0.0, 0.0))
+
+    def layup(n):
+        return [thin if j < n // 2 else cap for i in range(n) for j in range(n)]
+
+    from ancf_taichi.io.calculix_panel import panel_deck
+
+    deck = tmp_path / "jump.inp"
+    deck.write_text(panel_deck(L, R, ANGLE, 16, 16, layup(16), n_modes=8))
+    cx.run_ccx(deck, threads=1, timeout=120)
+    f_ccx = cx.read_dat(deck.with_suffix(".dat")).frequencies_hz[0]
+    err = [_ancf_frequencies(n, n, section=lambda mesh, n=n: LaminatedSkin(mesh, layup(n)).shell_section())[0]
+           / f_ccx - 1 for n in (8, 16)]
+    assert err[0] > 0.03 and 0.0 < err[1] < 0.6 * err[0] and err[1] < 0.025, err

@@ -12,7 +12,7 @@ The classical closed-form case is the panel with all four edges on *shear diaphr
 edges x = 0, L the radial and circumferential displacements vanish and the axial one is free; on the
 straight edges theta = +-angle / 2 the radial and axial displacements vanish and the circumferential one is
 free; no edge holds a rotation. :func:`shear_diaphragm_basis` gives the nodal displacements that meet
-these conditions, for modal analysis (Z^T K Z, Z^T M Z): the radial condition on the straight edges is a
+these conditions (sparse), for modal analysis (Z^T K Z, Z^T M Z): the radial condition on the straight edges is a
 condition in a rotated frame, which the constant constraint matrix of ``geometry/constraints.py`` (held
 coordinates and ties) does not express.
 """
@@ -84,11 +84,29 @@ def shear_diaphragm_conditions(mesh: Mesh) -> np.ndarray:
     return np.array(rows)
 
 
-def shear_diaphragm_basis(mesh: Mesh) -> np.ndarray:
-    """(n_dofs, n_free) orthonormal basis Z of the displacements allowed by the shear diaphragms (the
-    null space of :func:`shear_diaphragm_conditions`, by SVD; the corner nodes' repeated conditions are
-    dependent rows, which the rank test absorbs). Dense: meant for verification meshes."""
+def shear_diaphragm_basis(mesh: Mesh):
+    """(n_dofs, n_free) sparse orthonormal basis Z of the displacements allowed by the shear diaphragms:
+    the conditions of :func:`shear_diaphragm_conditions` act node by node, so Z is block diagonal, one
+    block per node, the null space of that node's rows by SVD (a corner's repeated conditions are
+    dependent rows, which the rank test absorbs)."""
+    import scipy.sparse as sp
+
     C = shear_diaphragm_conditions(mesh)
-    _, s, vt = np.linalg.svd(C)
-    rank = int((s > 1e-10 * s[0]).sum())
-    return vt[rank:].T.copy()
+    node_of_row = np.argmax(np.abs(C), axis=1) // 9
+    rows, cols, vals = [], [], []
+    col = 0
+    for nd in range(mesh.n_nodes):
+        Cn = C[node_of_row == nd][:, 9 * nd: 9 * nd + 9]
+        if Cn.shape[0] == 0:
+            block = np.eye(9)
+        else:
+            _, sv, vt = np.linalg.svd(Cn)
+            rank = int((sv > 1e-10 * sv[0]).sum())
+            block = vt[rank:].T
+        r, c = np.nonzero(np.abs(block) > 1e-15)
+        rows.append(9 * nd + r)
+        cols.append(col + c)
+        vals.append(block[r, c])
+        col += block.shape[1]
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                         shape=(mesh.n_dofs, col))

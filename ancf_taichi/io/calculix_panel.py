@@ -22,11 +22,15 @@ PANEL_ELEMENTS = ("S8R", "S4")
 
 def panel_deck(length: float, radius: float, angle: float, nx: int, ny: int, laminate, *, n_modes: int = 10,
                element: str = "S8R", transverse_shear: str = "file") -> str:
-    """The ``.inp`` text of a ``*FREQUENCY`` step with ``n_modes`` modes (``laminate``: a
-    materials.Laminate whose fibre reference is the panel axis; ``transverse_shear`` as in
-    ``calculix_deck._material_lines``)."""
+    """The ``.inp`` text of a ``*FREQUENCY`` step with ``n_modes`` modes. ``laminate``: a
+    materials.Laminate whose fibre reference is the panel axis, or one per element (element
+    ``i * ny + j`` is the i-th along the axis and the j-th around, as in ``geometry/panel.py``);
+    ``transverse_shear`` as in ``calculix_deck._material_lines``."""
     if element not in PANEL_ELEMENTS:
         raise ValueError(f"element = {element!r}; allowed {list(PANEL_ELEMENTS)}")
+    laminates = list(laminate) if isinstance(laminate, (list, tuple)) else [laminate] * (nx * ny)
+    if len(laminates) != nx * ny:
+        raise ValueError(f"{len(laminates)} laminates for {nx * ny} elements")
     gx, gy = 2 * nx, 2 * ny
     ids: dict = {}
     lines = ["*HEADING", f"cylindrical panel, shear diaphragms: L = {length:g}, R = {radius:g}, "
@@ -55,15 +59,17 @@ def panel_deck(length: float, radius: float, angle: float, nx: int, ny: int, lam
     lines += ["*TRANSFORM, NSET=STRAIGHT, TYPE=C", "0., 0., 0., 1., 0., 0.",
               "*BOUNDARY", "CURVED, 2, 3", "STRAIGHT, 1, 1", "STRAIGHT, 3, 3", "CORNERS, 1, 3"]
     mats = {}
-    for p in laminate.plies:
-        mats.setdefault(p.material.name, p.material)
+    for lam in laminates:
+        for p in lam.plies:
+            mats.setdefault(p.material.name, p.material)
     mat_id = {name: f"PLY_{k + 1}" for k, name in enumerate(mats)}
     for name, m in mats.items():
         lines += _material_lines(mat_id[name], m, transverse_shear)
-    offset = 0.5 - laminate.z_reference / laminate.thickness
     for a in range(nx):
         for c in range(ny):
             k = a * ny + c + 1
+            laminate = laminates[k - 1]
+            offset = 0.5 - laminate.z_reference / laminate.thickness
             t = -angle / 2 + angle * (c + 0.5) / ny
             ors = {}
             for p in laminate.plies:
