@@ -123,6 +123,7 @@ class GeometryConfig:
     thickness_at: str = "mean"  # layer thickness averaged over the element's span, or at its "centre"
     te_panel_layers: str = "suction"  # a flatback TE panel: the suction-side TE stack, or the TE-to-TE "skins"
     te_filler: str = "none"  # or a material of the file: the TE filler of the file's 6x6 (docs/windio.md)
+    layer_edges: str = "continuous"  # or "bonded": the skin split at its region boundaries (windio_mesh.py)
     laminate_curvature: bool = True  # plies' area scaled by (1 + kappa z) (materials/windio_layup.py)
     isotropic_fallback: bool = False  # a file without internal structure: the [material] shell
 
@@ -201,7 +202,8 @@ class GeometryConfig:
                                  webs=self.webs, te_min_width=self.te_min_width, min_gap=self.min_gap,
                                  min_width_ratio=self.min_width_ratio,
                                  min_width_thickness=self.min_width_thickness, thickness_at=self.thickness_at,
-                                 te_panel_layers=self.te_panel_layers, te_filler=self.te_filler)
+                                 te_panel_layers=self.te_panel_layers, te_filler=self.te_filler,
+                                 layer_edges=self.layer_edges)
 
     def _check_windio(self) -> None:
         """kind = 'windio': the file (resolved, not read: that happens once, in build_mesh) and the mesh

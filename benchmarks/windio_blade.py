@@ -17,7 +17,7 @@ one the convergence table of docs/windio.md gives for f1-f6 within 1 %. Prints a
 this script (one stopped before ``--t-end``) instead of starting it from rest. The checkpoint's case must be
 this run's case: only its output folder may differ, and solver keys added to the case file after the
 checkpoint was written, if their values here are the ones the older code used without them
-(``LATER_SOLVER_KEYS``). The JSON records where the transient was continued from.
+(``LATER_KEYS``). The JSON records where the transient was continued from.
 
 SIGTERM and Ctrl-C stop the transient the way Ctrl-C stops ``ancf-blade run``: the results so far and the
 checkpoint are written, and the JSON is still written.
@@ -25,7 +25,7 @@ checkpoint are written, and the JSON is still written.
 Usage::
 
     python benchmarks/windio_blade.py [--turbine IEA-15-240-RWT] [--sections 30] [--around 32]
-           [--t-end 10] [--skip transient] [--continue-from DIR/transient/checkpoint.npz]
+           [--layer-edges continuous] [--t-end 10] [--skip transient] [--continue-from DIR/transient/checkpoint.npz]
            [--out benchmarks/results/windio_blade_latest.json]
 """
 import argparse
@@ -43,9 +43,9 @@ DEFAULT_OUT = Path(__file__).resolve().parent / "results" / "windio_blade_latest
 STAGES = ("modes", "linear", "nonlinear", "transient")
 #: the transient's patient Newton (a tangent and a factorisation cost ~30 iterations on these blades)
 TRANSIENT_SOLVER = {"max_newton": 20, "refresh_iterations": 12, "refresh_contraction": 0.9}
-#: solver keys that entered the case file after ee7a219, with the values ee7a219 used without them
-#: (its HHT defaults): a checkpoint written then continues with them
-LATER_SOLVER_KEYS = dict(TRANSIENT_SOLVER)
+#: keys that entered the case file after ee7a219, with the values ee7a219 used without them (its HHT
+#: defaults, its continuous skin): a checkpoint written then continues with them
+LATER_KEYS = {"solver": dict(TRANSIENT_SOLVER), "geometry": {"layer_edges": "continuous"}}
 
 
 def peak_rss_mb() -> float:
@@ -65,7 +65,7 @@ def _raise_interrupt(signum, frame):
 
 def continued_checkpoint(path: Path, case) -> dict:
     """Copy the checkpoint ``path`` into ``case``'s output folder with ``case``'s TOML, after checking that
-    it was written for the same case (output folder and ``LATER_SOLVER_KEYS`` aside); what it held."""
+    it was written for the same case (output folder and ``LATER_KEYS`` aside); what it held."""
     import tomllib
 
     import numpy as np
@@ -76,8 +76,9 @@ def continued_checkpoint(path: Path, case) -> dict:
     data = read_npz(path)
     old, new = tomllib.loads(str(data["case_toml"])), tomllib.loads(case_to_toml(case))
     old["output"]["dir"] = new["output"]["dir"]
-    for key, value in LATER_SOLVER_KEYS.items():
-        old["solver"].setdefault(key, value)
+    for section, keys in LATER_KEYS.items():
+        for key, value in keys.items():
+            old[section].setdefault(key, value)
     if old != new:
         def flat(d, pre=""):
             return {f"{pre}{k}": v for key, val in d.items()
@@ -100,6 +101,8 @@ def main(argv=None) -> int:
     ap.add_argument("--turbine", default="IEA-15-240-RWT", help="windIO file or turbine shipped with windio")
     ap.add_argument("--sections", type=int, default=30)
     ap.add_argument("--around", type=int, default=32, help="elements around the section")
+    ap.add_argument("--layer-edges", default="continuous", choices=("continuous", "bonded"),
+                    help="[geometry] layer_edges: the skin at its region boundaries (docs/windio.md)")
     ap.add_argument("--modes", type=int, default=6)
     ap.add_argument("--load-steps", type=int, default=5)
     ap.add_argument("--t-end", type=float, default=10.0)
@@ -115,13 +118,14 @@ def main(argv=None) -> int:
 
     work = Path(tempfile.mkdtemp(prefix="windio_bench_"))
     geometry = {"kind": "windio", "file": args.turbine, "sections": args.sections,
-                "elements_around": args.around}
+                "elements_around": args.around, "layer_edges": args.layer_edges}
 
     def case(solver: dict, name: str):
         return Case.from_dict({"geometry": geometry, "loads": {"gravity": [0.0, 0.0, -9.81]},
                                "solver": solver, "output": {"dir": str(work / name), "vtk": False}})
 
     res = {"turbine": args.turbine, "sections": args.sections, "elements_around": args.around,
+           "layer_edges": args.layer_edges,
            "cpus": os.cpu_count(), "load_avg_start": os.getloadavg(), "stages": {}}
     (model, build_times), t = timed(lambda: build_model(case({"kind": "modes"}, "model")))
     t.update(build_times)

@@ -70,7 +70,7 @@ def run(turbine: str, ancf: str | None, samples: int = 1200, filler: str | None 
     from ancf_taichi.analyses.beam_reference import blade_beam, gravity_tip_deflection
     from ancf_taichi.analyses.windio_sections import file_section, thin_walled_elastic, windio_section
     from ancf_taichi.geometry.windio_blade import load_blade
-    from ancf_taichi.geometry.windio_mesh import BladeSurface
+    from ancf_taichi.geometry.windio_surface import BladeSurface
 
     bd = load_blade(TURBINES[turbine])
     surf = BladeSurface(bd)

@@ -151,7 +151,33 @@ def test_resume_needs_a_checkpoint_of_the_same_case(tmp_path, capsys, strip_mode
     case_file = tmp_path / "other.toml"
     case_file.write_text(case_to_toml(strip_case(tmp_path / "b", t_end=0.1)))
     assert main(["run", str(case_file), "--out", str(tmp_path / "b"), "--resume", "-q"]) == 2
-    assert "belongs to another case" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "belongs to another case" in err and "solver.t_end" in err  # the differing key is named
+
+
+def test_resume_takes_a_checkpoint_written_before_a_key_existed(tmp_path, strip_model):
+    """A checkpoint whose case lacks a key that a later version added (here: geometry.layer_edges and
+    solver.refresh_contraction, removed from the stored case) resumes when the case holds that key at
+    its default, the behaviour of the code that had no such key; not when it holds another value."""
+    import dataclasses
+
+    from ancf_taichi.errors import InputError
+    from ancf_taichi.io.results import write_npz
+
+    out = tmp_path / "c"
+    case = strip_case(out, t_end=0.05)
+    tr.run_transient(case, progress=False, model=strip_model)
+    data = read_npz(out / "checkpoint.npz")
+    old = "\n".join(ln for ln in str(data["case_toml"]).splitlines()
+                    if not ln.startswith(("layer_edges =", "refresh_contraction =")))
+    assert old != str(data["case_toml"])
+    data["case_toml"] = np.array(old)
+    write_npz(out / "checkpoint.npz", **data)
+    resumed = tr.run_transient(case, resume=True, progress=False, model=strip_model)
+    assert resumed["status"] == "ok"
+    other = dataclasses.replace(case, solver=dataclasses.replace(case.solver, refresh_contraction=0.7))
+    with pytest.raises(InputError, match="solver.refresh_contraction"):
+        tr.run_transient(other, resume=True, progress=False, model=strip_model)
 
 
 # ---------------------------------------------------------------------------------------------------

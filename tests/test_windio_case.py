@@ -27,6 +27,7 @@ BASE = {"kind": "windio", "file": "IEA-15-240-RWT", "sections": 6, "elements_aro
     ({"te_min_width": 0.5}, "geometry.te_min_width"),
     ({"webs": "yes"}, "geometry.webs"),
     ({"layup": "x"}, "do not apply to kind = 'windio'"),
+    ({"layer_edges": "glued"}, "geometry.layer_edges"),
 ])
 def test_bad_windio_geometry_is_one_line(change, words):
     with pytest.raises(InputError) as err:
@@ -165,3 +166,32 @@ def test_static_beam_deflections_of_a_uniform_beam():
     My = q * c * (((L**3 - s**3) / 3) - s**2 * (L - s))  # int_s^L q (x(s) - x(xi)) dxi, x = -c z^2
     w = np.trapezoid(My / 2e8 * (L - s), s)  # curvature about y times the unit-load moment arm
     assert abs(static_tip_deflection(bent, const([0, 0, q]))[0]) == pytest.approx(abs(w), rel=1e-3)
+
+
+def test_bonded_layer_edges_keep_rigid_motion_free_and_the_global_modes(tmp_path):
+    """layer_edges = "bonded" on a coarse IEA-15 model (10 x 20): a finite rigid rotation and translation
+    of the whole blade costs no elastic force (the new junction lines included), and the first four
+    frequencies stay within 0.5 % of the continuous mesh's (measured: -0.15 to +0.1 % at 40 x 32; the
+    split changes the local skin modes next to region boundaries, docs/windio.md)."""
+    from ancf_taichi.analyses.common import build_model
+    from ancf_taichi.solvers.modal import natural_modes
+
+    freqs = {}
+    for edges in ("continuous", "bonded"):
+        case = Case.from_dict({"geometry": {**BASE, "sections": 10, "elements_around": 20, "layer_edges": edges},
+                               "solver": {"kind": "modes", "n_modes": 4},
+                               "output": {"dir": str(tmp_path / edges), "plots": False, "vtk": False}})
+        model, _ = build_model(case)
+        freqs[edges] = natural_modes(model.stiffness(model.q0), model.mass(), 4)[0]
+    mesh = model.mesh
+    assert mesh.junctions.shape[0] > 2 * (mesh.info["stations"].size - 1)  # more than the TE corners
+    c, s_ = np.cos(0.4), np.sin(0.4)
+    Rm = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]]) @ np.array([[1.0, 0.0, 0.0], [0.0, c, -s_], [0.0, s_, c]])
+    X = mesh.nodes.reshape(-1, 3, 3)  # r, r_x, r_y per node
+    moved = np.einsum("ij,nkj->nki", Rm, X)
+    moved[:, 0] += np.array([3.0, -2.0, 5.0])
+    q = moved.reshape(-1)
+    Q = model.elastic_force_full(q)
+    scale = np.abs(model.elastic_force_full(mesh.nodes.reshape(-1) * (1.0 + 1e-4))).max()
+    assert np.abs(Q).max() < 1e-6 * scale
+    np.testing.assert_allclose(freqs["bonded"], freqs["continuous"], rtol=5e-3)

@@ -266,3 +266,38 @@ def test_unknown_te_filler_is_refused_before_the_mesh_is_built(iea15):
 
     with pytest.raises(InputError, match=r"geometry.te_filler = 'unobtainium' is not 'none' or a material"):
         windio_mesh(iea15, WindioMeshOptions(sections=4, elements_around=12, te_filler="unobtainium"))
+
+
+def test_bonded_layer_edges_split_the_skin_at_region_boundaries(iea15):
+    """layer_edges = "bonded": at every interior keypoint column (layer edges, web attachments) the skin
+    elements on its TE side get their own node column, at the same place with the same gradients, tied
+    by r and r_y (the span-wise edge) to the shared one and bonded to the neighbour across it (a nearly
+    flat junction: the skin is smooth there); the root copies are clamped too."""
+    opt = dict(sections=10, elements_around=20)
+    plain = windio_mesh(iea15, WindioMeshOptions(**opt))
+    m = windio_mesh(iea15, WindioMeshOptions(**opt, layer_edges="bonded"))
+    split, n_st = m.info["split_columns"], m.info["stations"].size
+    n_cols = m.info["skin_grid"].shape[1]
+    assert len(split) >= 8 and all(0 < c < n_cols - 1 for c in split)
+    assert m.n_nodes == plain.n_nodes + len(split) * n_st and m.n_elements == plain.n_elements
+    assert m.junctions.shape[0] == plain.junctions.shape[0] + len(split) * (n_st - 1)
+    left, shared = m.info["skin_left_grid"], m.info["skin_grid"]
+    ties = {(t.node, t.master): t.components for t in m.ties}
+    for c in split:
+        for j in range(n_st):
+            assert ties[(left[j, c], shared[j, c])] == (0, 1, 2, 6, 7, 8)
+            np.testing.assert_array_equal(m.nodes[left[j, c]], m.nodes[shared[j, c]])
+    skin_el = m.info["skin_elements"]
+    for c in split:  # the element starting at the column uses the copy, the one ending there the shared
+        assert left[0, c] in m.elements[skin_el[0, c]] and shared[0, c] not in m.elements[skin_el[0, c]]
+        assert shared[0, c] in m.elements[skin_el[0, c - 1]]
+    from ancf_taichi.element.junction import junction_geometry
+
+    part = m.info["part"]
+    new = m.junctions[(part[m.junctions[:, 0]] == 0) & (part[m.junctions[:, 2]] == 0)]  # skin | skin
+    assert new.shape[0] == len(split) * (n_st - 1)
+    g = junction_geometry(m, new)
+    assert np.all(np.abs(g["angle_deg"]) < 25.0)  # across a region boundary the skin turns little
+    assert set(left[0, split]) <= set(m.clamped) and set(shared[0]) <= set(m.clamped)
+    with pytest.raises(Exception, match="geometry.layer_edges"):
+        WindioMeshOptions(**opt, layer_edges="glued")

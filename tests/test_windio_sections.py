@@ -13,7 +13,7 @@ pytest.importorskip("windIO")
 @pytest.fixture(scope="module")
 def blade():
     from ancf_taichi.geometry.windio_blade import load_blade
-    from ancf_taichi.geometry.windio_mesh import BladeSurface
+    from ancf_taichi.geometry.windio_surface import BladeSurface
 
     bd = load_blade("IEA-15-240-RWT")
     return bd, BladeSurface(bd)

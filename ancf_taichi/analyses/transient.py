@@ -240,6 +240,41 @@ class _Progress:
             self.bar.close()
 
 
+def _case_differences(stored_toml: str, case) -> list:
+    """The case keys in which the checkpoint's case (``stored_toml``) differs from ``case``. A key the
+    stored case lacks (a checkpoint written before the key existed) counts only if ``case`` does not hold
+    it at its default: a new key's default keeps the behaviour of the code that had none."""
+    import dataclasses
+    import tomllib
+
+    def flat(d, pre=""):
+        out = {}
+        for k, v in d.items():
+            out.update(flat(v, f"{pre}{k}.") if isinstance(v, dict) else {f"{pre}{k}": v})
+        return out
+
+    try:
+        old = flat(tomllib.loads(stored_toml))
+    except tomllib.TOMLDecodeError:
+        return ["(the checkpoint's case does not parse)"]
+    new = flat(tomllib.loads(case_to_toml(case)))
+    differ, added = [], []
+    for key in sorted(set(old) | set(new)):
+        if key in old and key in new and old[key] == new[key]:
+            continue
+        section, _, name = key.partition(".")
+        obj = getattr(case, section, None)
+        fields = {f.name: f for f in dataclasses.fields(obj)} if dataclasses.is_dataclass(obj) else {}
+        f = fields.get(name)
+        if key not in old and f is not None and f.default is not dataclasses.MISSING and new[key] == f.default:
+            added.append(key)
+            continue
+        differ.append(key)
+    if added and not differ:
+        log.info("--resume: the checkpoint predates %s; resumed with their defaults", ", ".join(added))
+    return differ
+
+
 def _read_checkpoint(case) -> dict:
     """The checkpoint of ``case``'s output folder for ``--resume``: an InputError (nothing created) when
     there is none, it cannot be read, or it belongs to another case."""
@@ -250,9 +285,12 @@ def _read_checkpoint(case) -> dict:
     if not ck.is_file():
         raise InputError(f"--resume: no checkpoint in {str(out)!r}; run without --resume first")
     data = read_npz(ck)
-    if str(data.get("case_toml")) != case_to_toml(case):
-        raise InputError(f"--resume: the checkpoint in {str(out)!r} belongs to another case "
-                         "(its case file or overrides differ)")
+    stored = str(data.get("case_toml"))
+    if stored != case_to_toml(case):
+        differ = _case_differences(stored, case)
+        if differ:
+            raise InputError(f"--resume: the checkpoint in {str(out)!r} belongs to another case (its case file "
+                             f"or overrides differ in {', '.join(differ[:6])}{', ...' if len(differ) > 6 else ''})")
     missing = [k for k in ("t", REC_PREFIX + "t", REC_PREFIX + "u", REC_PREFIX + "q") if k not in data]
     if missing:
         raise OutputError(f"--resume: the checkpoint {str(ck)!r} is incomplete or from another version of "

@@ -81,7 +81,7 @@ def windio_section_walls(bd, s: float, surface=None, samples: int = 2400, te_pan
     along the inward normal to the opposite side of the outer mould line (where the two sides'
     laminates would overlap near a sharp TE or in a thin tip section they meet in the middle instead;
     False lets them overlap, each counted in full)."""
-    from ..geometry.windio_mesh import BladeSurface
+    from ..geometry.windio_surface import BladeSurface
 
     if te_panel not in TE_PANEL_RULES:
         raise InputError(f"te_panel = {te_panel!r} is not one of {list(TE_PANEL_RULES)}")
@@ -222,7 +222,7 @@ def thin_walled_elastic(bd, grid=None, surface=None, mass: str = "file", **secti
     (the beams then differ in stiffness only), ``"section"`` takes the section's (and its grid)."""
     from dataclasses import replace
 
-    from ..geometry.windio_mesh import BladeSurface
+    from ..geometry.windio_surface import BladeSurface
     from .beam_reference import file_elastic
 
     ep = file_elastic(bd, "the beams of the sections")
@@ -255,7 +255,7 @@ def te_filler_depth(bd, s: float, nd, surface=None) -> np.ndarray:
     extent nd < e or nd > 1 - e beyond ``TE_FILLER_SPAN`` (module docstring), 0 elsewhere. Filled from
     both sides to the middle, this is the wedge behind SONATA's closing web (the Solid of
     :func:`windio_section_walls`, to within its closing line)."""
-    from ..geometry.windio_mesh import BladeSurface
+    from ..geometry.windio_surface import BladeSurface
 
     nd = np.atleast_1d(np.asarray(nd, float))
     out = np.zeros(nd.shape)
@@ -281,7 +281,7 @@ def te_filler_depth(bd, s: float, nd, surface=None) -> np.ndarray:
 
 def te_filler_area(bd, s: float, nd0: float, nd1: float, surface=None, samples: int = 41) -> float:
     """Area (m^2) of :func:`te_filler_depth` over the skin from nd0 to nd1 at s (trapezoid in arc length)."""
-    from ..geometry.windio_mesh import BladeSurface
+    from ..geometry.windio_surface import BladeSurface
 
     surface = surface or BladeSurface(bd)
     nd = np.linspace(nd0, nd1, samples)

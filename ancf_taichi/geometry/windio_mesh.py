@@ -48,23 +48,27 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
-from scipy.optimize import brentq
 
 from ..errors import InputError, check_int, check_range
-from .airfoil_sections import AirfoilBlend, CoordinateAirfoil
 from .airfoil_sections import point_curve_distance as point_curve_distance_2d
 from .mesh import Mesh, Tie
+from .windio_surface import MIN_WIDTH_RATIO, BladeSurface, Keypoints, web_span_range
 
 log = logging.getLogger(__name__)
 
 EDGE_TIE_COMPONENTS = (0, 1, 2, 6, 7, 8)  # r, r_y: the junction edge runs along the span
 FD_STEP = 1e-5  # in s, for r_y
-MIN_WIDTH_RATIO = 0.7  # smallest interval width along the span, relative to its mean (Keypoints)
 #: smallest region (and TE panel) width over the station's thickest skin laminate (Keypoints); 0: off,
 #: the default: at 1.0 the widened TE panel drops the pressure-side TE reinforcement there (docs/windio.md)
 MIN_WIDTH_THICKNESS = 0.0
 PART_IDS = {"skin": 0, "te_panel": 1}  # webs: 2, 3, ... in the file's order
+#: the skin at its region boundaries (the keypoint columns: layer edges, web attachments), where the
+#: laminate's offset and stiffness jump: "continuous", one node column shared by the elements on both
+#: sides (r, r_x, r_y continuous, so the membrane strains too), or "bonded": the elements on the TE side
+#: get their own node column, tied by r and r_y (the along-span edge) and kept at the angle by a bonded
+#: junction, so r_x, and with it the membrane strain across the boundary, may jump as the shell's does
+#: (docs/verification.md Sec. 1.4, "laminate jump")
+LAYER_EDGES = ("continuous", "bonded")
 
 
 @dataclass(frozen=True)
@@ -83,6 +87,7 @@ class WindioMeshOptions:
     thickness_at: str = "mean"  # or "centre": layer thickness averaged over the element span / at its centre
     te_panel_layers: str = "suction"  # or "skins": a flatback TE panel's stack (materials/windio_layup.py)
     te_filler: str = "none"  # or a material of the file: SONATA's TE filler as a ply (materials/windio_layup.py)
+    layer_edges: str = "continuous"  # or "bonded": the skin split at its region boundaries (windio_mesh)
 
     def __post_init__(self):
         check_int("geometry.sections", self.sections, 1, 2000)
@@ -98,261 +103,11 @@ class WindioMeshOptions:
             raise InputError(f"geometry.thickness_at = {self.thickness_at!r} is not one of ['centre', 'mean']")
         if not isinstance(self.te_filler, str) or not self.te_filler:
             raise InputError(f"geometry.te_filler = {self.te_filler!r} must be 'none' or the name of a material of the file")
+        if self.layer_edges not in LAYER_EDGES:
+            raise InputError(f"geometry.layer_edges = {self.layer_edges!r} is not one of {list(LAYER_EDGES)}")
         if self.te_panel_layers not in ("suction", "skins"):
             raise InputError(f"geometry.te_panel_layers = {self.te_panel_layers!r} is not one of "
                              "['suction', 'skins']")
-
-
-def _pchip(grid, values):
-    grid, values = np.asarray(grid, float), np.asarray(values, float)
-    if grid.size < 2:
-        return lambda s: np.full(np.shape(s), values[0] if values.size else 0.0)
-    if grid.size == 2:
-        return lambda s: np.interp(s, grid, values)
-    return PchipInterpolator(grid, values, extrapolate=True)
-
-
-class BladeSurface:
-    """The outer surface of a windIO blade: points at (s, nd) in the blade-root frame (m)."""
-
-    def __init__(self, bd):
-        self.bd = bd
-        self.length = bd.length
-        self.axis = PchipInterpolator(bd.span_grid, bd.reference_axis, axis=0)
-        self.chord = _pchip(bd.chord.grid, bd.chord.values)
-        self.twist = _pchip(bd.twist.grid, bd.twist.values)
-        self.offset_y = _pchip(bd.section_offset_y.grid, bd.section_offset_y.values)
-        self.offset_x = _pchip(bd.section_offset_x.grid, bd.section_offset_x.values)
-        airfoils = [CoordinateAirfoil.from_points(a.name, a.x, a.y, a.rthick) for a in bd.airfoils]
-        self.blend = AirfoilBlend(airfoils, _pchip(bd.rthick.grid, bd.rthick.values))
-
-    def curve(self, s):
-        return self.blend.curve(s)
-
-    def to_blade(self, s: float, pts: np.ndarray, vector: bool = False) -> np.ndarray:
-        """(n, 3) blade-frame points (or vectors) of airfoil-frame (chord units) points (n, 2) at s."""
-        c, th = float(self.chord(s)), np.radians(float(self.twist(s)))
-        u = c * pts[:, 0] - (0.0 if vector else float(self.offset_y(s)))
-        v = c * pts[:, 1] + (0.0 if vector else float(self.offset_x(s)))
-        ct, st = np.cos(th), np.sin(th)
-        out = np.stack([v * ct + u * st, -v * st + u * ct, np.zeros_like(u)], axis=-1)
-        return out if vector else out + self.axis(s)[None, :]
-
-    def from_blade(self, s: float, r: np.ndarray) -> np.ndarray:
-        """Inverse of :meth:`to_blade`: (n, 2) airfoil-frame points (chord units) of blade points (n, 3)."""
-        c, th = float(self.chord(s)), np.radians(float(self.twist(s)))
-        d = r - self.axis(s)[None, :]
-        ct, st = np.cos(th), np.sin(th)
-        v = d[:, 0] * ct - d[:, 1] * st
-        u = d[:, 0] * st + d[:, 1] * ct
-        return np.stack([(u + float(self.offset_y(s))) / c, (v - float(self.offset_x(s))) / c], axis=-1)
-
-    def point(self, s: float, nd) -> np.ndarray:
-        return self.to_blade(s, self.curve(s).points(nd))
-
-    def d_dnd(self, s: float, nd) -> np.ndarray:
-        return self.to_blade(s, self.curve(s).tangent(nd), vector=True)
-
-    def te_cut(self, s: float, width: float) -> float:
-        """nd distance delta of the TE panel corners from the TE points: 0 where the TE gap is at least
-        ``width`` chords, else the delta at which |P(delta) - P(1 - delta)| = width chords."""
-        cv = self.curve(s)
-        if cv.te_gap >= width:
-            return 0.0
-        f = lambda d: float(np.hypot(*(cv.points(d)[0] - cv.points(1.0 - d)[0]))) - width
-        return brentq(f, 0.0, 0.25, xtol=1e-12)
-
-
-def _same(f, g, samples) -> bool:
-    return bool(np.max(np.abs(f(samples) - g(samples))) < 1e-6)
-
-
-class Keypoints:
-    """The region boundaries around the section as functions of s, and the node columns between them."""
-
-    def __init__(self, surface: BladeSurface, opt: WindioMeshOptions, webs: list):
-        self.surface, self.opt = surface, opt
-        bd = surface.bd
-        probe = np.linspace(0.0, 1.0, 101)
-        funcs, names = [], []
-
-        active: list = []  # per keypoint: the span range where one of its layers (or its web) exists
-
-        def add(dist, name, span):
-            if dist is None:
-                return None
-            f = dist  # linear in s, as the file's thicknesses (Distribution.__call__)
-            v = f(probe)
-            if np.all(v <= 1e-9) or np.all(v >= 1 - 1e-9):
-                return None  # the TE itself
-            for k, g in enumerate(funcs):
-                if _same(f, g, probe):
-                    if span is not None:
-                        lo, hi = active[k] if active[k] is not None else span
-                        active[k] = (min(lo, span[0]), max(hi, span[1]))
-                    return k
-            funcs.append(f)
-            names.append(name)
-            active.append(span)
-            return len(funcs) - 1
-
-        self.layer_arcs = {}
-        for ly in bd.layers:
-            if ly.web is None:
-                self.layer_arcs[ly.name] = (ly.start_nd_arc, ly.end_nd_arc)
-                span = layer_span_range(ly)
-                add(ly.start_nd_arc, f"{ly.name}.start", span)
-                add(ly.end_nd_arc, f"{ly.name}.end", span)
-        self.web_keys = {}
-        for w in webs:
-            span = web_span_range(bd, w.name)
-            self.web_keys[w.name] = (add(w.start_nd_arc, f"{w.name}.start", span),
-                                     add(w.end_nd_arc, f"{w.name}.end", span))
-        # a boundary follows the file only where its layer (or web) exists; beyond, it keeps the
-        # position it has at the end of that range (a region without thickness needs no true edge, and
-        # one that vanishes at the root or tip would otherwise become a sliver)
-        self.file_funcs = funcs
-        self.active = [a if a is not None else (0.0, 1.0) for a in active]
-        self.funcs = [_frozen(f, lo, hi) for f, (lo, hi) in zip(funcs, self.active)]
-        self.names = names
-        self._arc = {ly: (a if a is not None else (lambda s: 0.0), b if b is not None else (lambda s: 1.0))
-                     for ly, (a, b) in self.layer_arcs.items()}
-        # the thickest skin laminate along the span (the stack sum at the worst nd of a station), on a grid:
-        # no region and no TE panel is narrower than min_width_thickness times it. A strip narrower than
-        # its laminate is thick is outside plate theory, and its stiffness across the strip (~ E t^3 / w^3)
-        # sets the largest eigenvalue of K: a 5 mm TE panel under 0.1 m of laminate gave 1e14 N/m, a
-        # rounding level of 1e-6 |Q_e| in the elastic force and a stiffness ratio that stalled HHT's Newton
-        # at loose tolerances (docs/windio.md, "Narrow strips"). Off by default: widening the sharp TE's
-        # panel to the laminate's thickness replaces the pressure-side TE reinforcement there.
-        self.t_grid = np.linspace(0.0, 1.0, 101 if opt.min_width_thickness > 0.0 else 2)
-        self.t_max = np.array([self._thickest(bd, s) if opt.min_width_thickness > 0.0 else 0.0
-                               for s in self.t_grid])
-        # the smallest width of each interval: min_gap, and MIN_WIDTH_RATIO of its mean width along the
-        # span (a region that vanishes at the root or tip would otherwise become a sliver whose Hermite
-        # edge cannot share r_x with its wide neighbour; such regions have no thickness there)
-        samples = np.linspace(0.0, 1.0, 21)
-        self.min_width = None
-        nd_mean = np.mean([np.diff(self.sorted_keypoints(s)[0]) for s in samples], axis=0)
-        self.min_width = np.maximum(opt.min_gap, opt.min_width_ratio * nd_mean)
-        # element counts per interval from the mean physical widths
-        widths = np.array([np.diff(self.sorted_keypoints(s)[0]) * surface.curve(s).arc_length
-                           * float(surface.chord(s)) for s in samples])  # (21, n_int)
-        mean = widths.mean(axis=0)
-        if opt.element_size is not None:
-            n = np.maximum(1, np.ceil(mean / opt.element_size)).astype(int)
-        else:
-            n = np.maximum(1, np.round(opt.elements_around * mean / mean.sum())).astype(int)
-        self.per_interval = n
-        self.offsets = np.concatenate([[0], np.cumsum(n)])  # column of each keypoint (increasing nd)
-        self.mean_widths = mean
-
-    def _thickest(self, bd, s: float, samples: int = 64) -> float:
-        """The thickest skin stack (m) at s: the sum of the covering skin layers' thicknesses, largest over
-        nd."""
-        layers = {ly.name: ly for ly in bd.layers if ly.web is None}
-        best = 0.0
-        for nd in (np.arange(samples) + 0.5) / samples:
-            best = max(best, sum(float(layers[name].thickness(s)) for name in self.layers_at(s, nd)))
-        return best
-
-    def thickest(self, s: float) -> float:
-        """The thickest skin laminate at s (m), interpolated on the keypoints' span grid."""
-        return float(np.interp(s, self.t_grid, self.t_max))
-
-    def te_width(self, s: float) -> float:
-        """Width of the TE panel where the TE is cut (chords): ``te_min_width``, or the thickest laminate
-        times ``min_width_thickness`` where that is wider."""
-        return max(self.opt.te_min_width,
-                   self.opt.min_width_thickness * self.thickest(s) / float(self.surface.chord(s)))
-
-    def sorted_keypoints(self, s: float) -> tuple[np.ndarray, np.ndarray]:
-        """(nd (m,), ids (m,)) the keypoints at s in increasing nd, TE corners first and last (ids -1, -2),
-        spread to at least min_gap, min_width_ratio of the mean width and min_width_thickness laminates."""
-        delta = self.surface.te_cut(s, self.te_width(s))
-        raw = np.array([float(f(s)) for f in self.funcs])
-        raw = np.clip(raw, delta, 1.0 - delta)
-        order = np.argsort(raw, kind="stable")
-        nd = np.concatenate([[delta], raw[order], [1.0 - delta]])
-        ids = np.concatenate([[-1], order, [-2]])
-        gap = np.full(nd.size - 1, self.opt.min_gap) if self.min_width is None else self.min_width.copy()
-        if self.opt.min_width_thickness > 0.0:
-            scale = self.surface.curve(s).arc_length * float(self.surface.chord(s))  # m per unit nd
-            gap = np.maximum(gap, self.opt.min_width_thickness * self.thickest(s) / scale)
-        if gap.sum() > 0.9 * (nd[-1] - nd[0]):
-            gap *= 0.9 * (nd[-1] - nd[0]) / gap.sum()
-        for _ in range(500):
-            d = np.diff(nd)
-            bad = np.nonzero(d < gap * (1 - 1e-9))[0]
-            if bad.size == 0:
-                break
-            for k in bad:
-                mid = 0.5 * (nd[k] + nd[k + 1])
-                lo, hi = mid - 0.5 * gap[k], mid + 0.5 * gap[k]
-                if k == 0:
-                    lo, hi = nd[0], nd[0] + gap[k]
-                elif k + 1 == nd.size - 1:
-                    lo, hi = nd[-1] - gap[k], nd[-1]
-                nd[k], nd[k + 1] = lo, hi
-        else:
-            log.warning("windio mesh: region boundaries at s = %.4f could not be spread to their minimum "
-                        "widths", s)
-        return nd, ids
-
-    def shift(self, s: float) -> float:
-        """Largest distance (nd) by which the spreading moved a keypoint at s from the file's position."""
-        nd, ids = self.sorted_keypoints(s)
-        raw = np.array([float(self.funcs[i](s)) for i in ids[1:-1]])
-        return float(np.max(np.abs(nd[1:-1] - raw))) if raw.size else 0.0
-
-    def columns(self, s: float) -> np.ndarray:
-        """(n_cols,) nd of the skin node columns at s, in element-x order (PS corner -> LE -> SS corner)."""
-        nd, _ = self.sorted_keypoints(s)
-        parts = [np.linspace(nd[k], nd[k + 1], n + 1)[:-1] for k, n in enumerate(self.per_interval)]
-        return np.concatenate(parts + [nd[-1:]])[::-1]
-
-    def column_of(self, s: float, key: int) -> int:
-        """The element-x column index of keypoint ``key`` at s."""
-        _, ids = self.sorted_keypoints(s)
-        rank = int(np.nonzero(ids == key)[0][0])
-        n_cols = int(self.offsets[-1]) + 1
-        return n_cols - 1 - int(self.offsets[rank])
-
-    def layers_at(self, s: float, nd: float) -> list[str]:
-        """Shell layers whose arc covers nd at s (file order)."""
-        out = []
-        for name, (fa, fb) in self._arc.items():
-            a, b = float(fa(s)), float(fb(s))
-            inside = (a <= nd <= b) if a <= b else (nd >= a or nd <= b)
-            if inside:
-                out.append(name)
-        return out
-
-
-def _frozen(f, lo: float, hi: float):
-    """f(s) inside [lo, hi], f(lo) before and f(hi) after."""
-    return lambda s: f(np.clip(s, lo, hi))
-
-
-def layer_span_range(layer) -> tuple[float, float] | None:
-    """(s0, s1): where the layer has thickness, in the sense of the file's linear interpolation (from the
-    last grid point of zero thickness before the first positive one to the first after the last)."""
-    g, t = layer.thickness.grid, layer.thickness.values
-    pos = np.nonzero(t > 0)[0]
-    if pos.size == 0:
-        return None
-    return float(g[max(pos[0] - 1, 0)]), float(g[min(pos[-1] + 1, g.size - 1)])
-
-
-def web_span_range(bd, web_name: str) -> tuple[float, float] | None:
-    """(s0, s1): the first and last grid positions where the web's layers have thickness."""
-    s_all = []
-    for ly in bd.layers:
-        if ly.web == web_name:
-            g = ly.thickness.grid[ly.thickness.values > 0]
-            s_all.extend(g.tolist())
-    if not s_all:
-        return None
-    return float(min(s_all)), float(max(s_all))
 
 
 def span_stations(n: int, ends: list[float]) -> np.ndarray:
@@ -410,6 +165,15 @@ def section_nodes(surface: BladeSurface, kp: Keypoints, X: np.ndarray, s: float)
     return surface.point(s, nd), surface.d_dnd(s, nd) * column_slopes(X, nd)[:, None]
 
 
+def _node_copy(blocks: list, node: int) -> np.ndarray:
+    """(1, 9) a copy of node ``node``'s coordinates from the list of node blocks made so far."""
+    for block in blocks:
+        if node < len(block):
+            return block[node][None].copy()
+        node -= len(block)
+    raise IndexError(node)
+
+
 def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
     """The shell mesh of a :class:`~ancf_taichi.geometry.windio_blade.BladeDescription`.
 
@@ -450,7 +214,7 @@ def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
         return section_nodes(surface, kp, X, s)
 
     h = FD_STEP
-    nodes, part_grids = [], {}
+    nodes = []
     node_S = []
 
     def add_nodes(e, S):
@@ -495,8 +259,17 @@ def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
         e = np.stack([np.concatenate([P_ss, rx, ry[-1]]), np.concatenate([P_ps, rx, ry[0]])])
         panel_ids[j] = add_nodes(e, S_st[j])
 
-    elements, size, part, el_s, el_nd, laminates_spec = [], [], [], [], [], []
+    elements, size, part, el_s, el_nd = [], [], [], [], []
     ties, junctions = [], []
+    # layer_edges = "bonded": the elements starting at a region boundary's column get a node column of
+    # their own (left_ids), tied to the shared one by r and r_y and bonded to their neighbour below
+    left_ids = skin_ids.copy()
+    split = ([int(c) for c in np.unique(kp.offsets) if 0 < c < n_cols - 1]
+             if opt.layer_edges == "bonded" else [])
+    for c in split:
+        for j in range(n_st):
+            left_ids[j, c] = add_nodes(_node_copy(nodes, int(skin_ids[j, c])), S_st[j])[0]
+            ties.append(Tie(node=int(left_ids[j, c]), master=int(skin_ids[j, c]), components=EDGE_TIE_COMPONENTS))
     b = np.diff(S_st)
     skin_el = np.zeros((n_st - 1, n_cols - 1), np.int64)
     panel_el = np.zeros(n_st - 1, np.int64)
@@ -505,7 +278,7 @@ def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
         cc = kp.columns(sc)
         for i in range(n_cols - 1):
             skin_el[j, i] = len(elements)
-            elements.append((skin_ids[j, i], skin_ids[j, i + 1], skin_ids[j + 1, i + 1], skin_ids[j + 1, i]))
+            elements.append((left_ids[j, i], skin_ids[j, i + 1], skin_ids[j + 1, i + 1], left_ids[j + 1, i]))
             size.append((a_skin[i], b[j]))
             part.append(PART_IDS["skin"])
             el_s.append(sc)
@@ -518,6 +291,8 @@ def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
         el_nd.append(0.0)
         junctions.append((panel_el[j], 0, skin_el[j, -1], 1))  # suction-side corner
         junctions.append((panel_el[j], 1, skin_el[j, 0], 0))   # pressure-side corner
+        for c in split:
+            junctions.append((skin_el[j, c - 1], 1, skin_el[j, c], 0))  # a region boundary (layer_edges)
     for j in range(n_st):
         ties.append(Tie(node=int(panel_ids[j, 0]), master=int(skin_ids[j, -1]), components=EDGE_TIE_COMPONENTS))
         ties.append(Tie(node=int(panel_ids[j, 1]), master=int(skin_ids[j, 0]), components=EDGE_TIE_COMPONENTS))
@@ -576,13 +351,14 @@ def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
     info = {"part": part, "skin": part, "element_s": np.asarray(el_s), "element_nd": np.asarray(el_nd),
             "stations": s_st, "station": np.concatenate(node_S), "columns": cols, "surface": surface,
             "keypoints": kp, "column_X": X, "webs": web_info, "span": L, "turbine": bd.turbine, "options": opt,
-            "skin_grid": skin_ids, "panel_grid": panel_ids, "skin_elements": skin_el, "panel_elements": panel_el,
+            "skin_grid": skin_ids, "skin_left_grid": left_ids, "split_columns": split, "panel_grid": panel_ids, "skin_elements": skin_el, "panel_elements": panel_el,
             "part_names": ["skin", "te_panel"] + [w.name for w in webs],
             # edge loads: the skin node column nearest the LE at the tip (x = 0 sides of the elements
             # starting there), root to tip: a span-wise line load (loads.edge, edge = "le")
             "edges": {"le": [(int(skin_el[j, min(le_col, n_cols - 2)]), "x_min") for j in range(skin_el.shape[0])]}}
     mesh = Mesh(nodes=nodes, elements=np.asarray(elements, np.int64), size=np.asarray(size, float),
-                points=points, clamped=np.concatenate([skin_ids[0], panel_ids[0]]).astype(np.int64),
+                points=points,
+                clamped=np.unique(np.concatenate([skin_ids[0], left_ids[0], panel_ids[0]])).astype(np.int64),
                 ties=tuple(ties), junctions=np.asarray(junctions, np.int64).reshape(-1, 4), kind="windio",
                 info=info)
     folded = np.nonzero(mesh.normal_alignment() <= 0.0)[0]

@@ -18,9 +18,9 @@ shells"):
 So the shell mesh here is the same *blade* surface with the same topology, not a sampling of the ANCF
 interpolation:
 
-- nodes on the windIO surface (:meth:`~ancf_taichi.geometry.windio_mesh.BladeSurface.point`) at
+- nodes on the windIO surface (:meth:`~ancf_taichi.geometry.windio_surface.BladeSurface.point`) at
   ``span`` sub-stations per ANCF span row (the ANCF stations among them) and, around the section, at
-  the ANCF node columns (:meth:`~ancf_taichi.geometry.windio_mesh.Keypoints.columns`, the region
+  the ANCF node columns (:meth:`~ancf_taichi.geometry.windio_surface.Keypoints.columns`, the region
   boundaries: every shell element lies inside one ANCF element and takes its laminate), each column
   interval cut into ``around`` shell elements (fewer where the interval is narrow: ``around`` times its
   width over the median, at least 1), equal steps of nd (the windIO arc) in between;
