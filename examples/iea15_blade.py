@@ -13,6 +13,7 @@ and a table ``iea15_convergence.md`` / ``.json`` (mass, f1 to f6 with labels, wa
 
     python examples/iea15_blade.py --out docs/figures [--grid 20x32,30x32,40x32,60x32,40x24,40x48]
     python examples/iea15_blade.py --turbine iea22 --out docs/figures --grid 20x32,30x32,40x32,60x32
+    python examples/iea15_blade.py --layer-edges bonded --out /tmp/bonded --grid 40x32,80x32,120x48,200x64
 """
 from __future__ import annotations
 
@@ -31,7 +32,8 @@ TURBINES = {"iea15": ("IEA-15-240-RWT", "IEA 15-MW"), "iea22": ("IEA-22-280-RWT"
 log = logging.getLogger("iea_blade")
 
 
-def run_one(sections: int, around: int, out: Path, turbine: str = "iea15", te_filler: str | None = None) -> dict:
+def run_one(sections: int, around: int, out: Path, turbine: str = "iea15", te_filler: str | None = None,
+            layer_edges: str | None = None) -> dict:
     from ancf_taichi.analyses.common import build_model
     from ancf_taichi.analyses.modes import compute_modes
     from ancf_taichi.analyses.windio_checks import beam_comparison, mass_report, mode_labels
@@ -40,6 +42,8 @@ def run_one(sections: int, around: int, out: Path, turbine: str = "iea15", te_fi
     g = dict(case.geometry.__dict__, sections=sections, elements_around=around)
     if te_filler is not None:
         g["te_filler"] = te_filler
+    if layer_edges is not None:
+        g["layer_edges"] = layer_edges
     case = Case.from_dict({"name": f"{turbine}_{sections}x{around}", "geometry": g,
                            "solver": {"kind": "modes", "n_modes": 6},
                            "output": {"dir": str(out / f"{turbine}_{sections}x{around}"), "plots": False,
@@ -66,6 +70,8 @@ def main(argv=None) -> int:
                    help="comma-separated SECTIONSxAROUND resolutions")
     p.add_argument("--from-json", help="replot a previous <turbine>_convergence.json")
     p.add_argument("--te-filler", default=None, help="geometry.te_filler (e.g. glass_uni; the case's otherwise)")
+    p.add_argument("--layer-edges", default=None, choices=("continuous", "bonded"),
+                   help="geometry.layer_edges (the case's otherwise)")
     a = p.parse_args(argv)
     tag = a.turbine
     file, title = TURBINES[tag]
@@ -81,7 +87,7 @@ def main(argv=None) -> int:
         rows = []
         for item in a.grid.split(","):
             ns, na = (int(v) for v in item.lower().split("x"))
-            rows.append(run_one(ns, na, out / "runs", tag, a.te_filler))
+            rows.append(run_one(ns, na, out / "runs", tag, a.te_filler, a.layer_edges))
             log.info("%d x %d: %s Hz", ns, na, np.round(rows[-1]["frequencies_hz"], 4))
         (out / f"{tag}_convergence.json").write_text(json.dumps({"rows": rows}, indent=1))
     from ancf_taichi.analyses.beam_reference import blade_beam
