@@ -28,7 +28,9 @@ Region boundaries and nodes
     attachments, interpolated linearly in s as the file's thicknesses, sorted; coincident ones (zero-width regions at the root or tip) are spread to at least
     ``min_gap`` of the arc. Each interval between keypoints gets a fixed number of elements (from its
     mean width along the span and the element count around the section), so every element lies in one
-    region: one ply stack.
+    region: one ply stack. ``layer_edges = "bonded"`` splits the skin at every interior keypoint column:
+    the elements on its TE side get their own nodes there, tied by r and r_y and bonded (mesh.junctions),
+    so the membrane strain across the boundary may jump with the laminate (``LAYER_EDGES``).
 
 Trailing edge
     A flat TE panel (one element) from the suction-side corner to the pressure-side corner, tied to the
