@@ -39,6 +39,7 @@ class Constraints:
     free_dofs: np.ndarray
     _normal: object = field(default=None, repr=False, compare=False)  # factor of B^T B (general B)
     _single: object = field(default=None, init=False, repr=False, compare=False)
+    _gather: object = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         # Rows of B with at most one entry (free, tied with a factor, or fixed; everything but the
@@ -49,7 +50,11 @@ class Constraints:
         if counts.max(initial=0) <= 1:
             rows = np.nonzero(counts)[0]
             first = B.indptr[rows]
-            object.__setattr__(self, "_single", (rows, B.indices[first].astype(np.intp), B.data[first]))
+            cols, fac = B.indices[first].astype(np.intp), B.data[first]
+            object.__setattr__(self, "_single", (rows, cols, fac))
+            if rows.size == B.shape[1] and np.all(fac == 1.0) and np.array_equal(cols, np.arange(cols.size)):
+                # no ties: each free coordinate is one full coordinate, in order (plates, clamped strips)
+                object.__setattr__(self, "_gather", rows)
 
     @property
     def n_free(self) -> int:
@@ -58,8 +63,11 @@ class Constraints:
     def expand(self, q_free: np.ndarray) -> np.ndarray:
         if self._single is None or np.ndim(q_free) != 1 or np.iscomplexobj(q_free):
             return self.B @ q_free + self.q_fixed
-        rows, cols, fac = self._single
         q = self.q_fixed.copy()
+        if self._gather is not None:  # q_fixed is zero at the free coordinates
+            q[self._gather] = q_free
+            return q
+        rows, cols, fac = self._single
         q[rows] += fac * q_free[cols]
         return q
 
@@ -82,6 +90,8 @@ class Constraints:
         """B^T f of a full vector f (n_dofs,): the generalised force on the free coordinates."""
         if self._single is None or np.ndim(f) != 1 or np.iscomplexobj(f):
             return self.B.T @ f
+        if self._gather is not None:
+            return f[self._gather].astype(float, copy=False)
         rows, cols, fac = self._single
         return np.bincount(cols, weights=fac * f[rows], minlength=self.B.shape[1])
 
