@@ -124,3 +124,44 @@ def test_laminate_jump_converges_from_above_at_first_order(tmp_path):
     err = [_ancf_frequencies(n, n, section=lambda mesh, n=n: LaminatedSkin(mesh, layup(n)).shell_section())[0]
            / f_ccx - 1 for n in (8, 16)]
     assert err[0] > 0.03 and 0.0 < err[1] < 0.6 * err[0] and err[1] < 0.025, err
+
+
+@needs_ccx
+def test_laminate_jump_split_and_bonded_converges_from_below(tmp_path):
+    """The same jump with the panel split along it (``split_at``: r and r_x tied, r_y free on each
+    side, the angle kept by a bonded junction; what ``layer_edges = "bonded"`` does on windIO skins):
+    the stiffening is gone. At 8 x 8, f1, f3 and f6 lie below CalculiX's S8R 16 x 16 and within 2 %
+    (measured -1.0, -0.3, -1.2 %), where the continuous mesh's f1 is 4.6 % above; the junction's
+    stiffness does not matter (beta = 1 and 100 within 1e-4). f2 carries the thick laminate's
+    transverse shear, which the Kirchhoff-Love element leaves out, and is not compared."""
+    import scipy.linalg as sla
+
+    from ancf_taichi.geometry.panel import shear_diaphragm_basis_free
+    from ancf_taichi.io.calculix_panel import panel_deck
+
+    thin = Laminate(plies=(PlySpec(GELCOAT, 0.001, 0.0), PlySpec(TRIAX, 0.0013, 0.0), PlySpec(TRIAX, 0.0013, 0.0)),
+                    reference="outer", ref_dir=(1.0, 0.0, 0.0))
+    cap = Laminate(plies=(PlySpec(GELCOAT, 0.001, 0.0), PlySpec(TRIAX, 0.0013, 0.0), PlySpec(UNI, 0.03, 0.0),
+                          PlySpec(TRIAX, 0.0013, 0.0)), reference="outer", ref_dir=(1.0, 0.0, 0.0))
+    deck = tmp_path / "jump.inp"
+    deck.write_text(panel_deck(L, R, ANGLE, 16, 16, [thin if j < 8 else cap for i in range(16) for j in range(16)],
+                               n_modes=8))
+    cx.run_ccx(deck, threads=1, timeout=120)
+    f_ccx = cx.read_dat(deck.with_suffix(".dat")).frequencies_hz[:6]
+
+    def split_frequencies(beta):
+        mesh = cylindrical_panel_mesh(L, R, ANGLE, 8, 8, split_at=(4,))
+        lams = [thin if e % 8 < 4 else cap for e in range(mesh.n_elements)]
+        model = Model(mesh, MaterialConfig(), gauss=5, section=LaminatedSkin(mesh, lams).shell_section(),
+                      junction="bonded", junction_beta=beta)
+        Z = shear_diaphragm_basis_free(mesh, model.B)
+        K = Z.T @ model.stiffness(model.q0).toarray() @ Z
+        M = Z.T @ model.mass().toarray() @ Z
+        lam = sla.eigh(0.5 * (K + K.T), 0.5 * (M + M.T), eigvals_only=True, subset_by_index=[0, 5])
+        return np.sqrt(lam) / (2 * np.pi)
+
+    f = split_frequencies(100.0)
+    err = f / f_ccx - 1
+    for k in (0, 2, 5):
+        assert -0.02 < err[k] < 0.0, err
+    np.testing.assert_allclose(split_frequencies(1.0), f, rtol=1e-4)

@@ -21,15 +21,22 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import check_int, check_positive, check_range
-from .mesh import Mesh
+from .mesh import Mesh, Tie
 
 
-def cylindrical_panel_mesh(length: float, radius: float, angle: float, nx: int, ny: int) -> Mesh:
+def cylindrical_panel_mesh(length: float, radius: float, angle: float, nx: int, ny: int,
+                           split_at: tuple = ()) -> Mesh:
     """Panel of ``nx`` (axial) by ``ny`` (around) equal elements, ``angle`` in radians (0, pi].
 
-    ``info``: ``edge_nodes`` (x_min, x_max: the curved edges; y_min, y_max: the straight ones),
-    ``theta`` (ny + 1,) the nodes' polar angles, ``rotation`` (the identity: the plies' default fibre
-    direction is the axis, as on a plate), ``radius``, ``angle``, ``length``, ``width`` (the arc R angle).
+    ``split_at``: interior node columns j (0 < j < ny, along the axis) split as a windIO skin's region
+    boundaries are by ``layer_edges = "bonded"`` (docs/theory.md Sec. 12.1): the elements from column j
+    on get their own nodes there, tied to the shared ones by r and r_x (the line runs along x) and
+    bonded to their neighbour (``mesh.junctions``).
+
+    ``info``: ``edge_nodes`` (x_min, x_max: the curved edges, split copies included; y_min, y_max: the
+    straight ones), ``theta`` (ny + 1,) the node columns' polar angles, ``column`` (n_nodes,) each
+    node's column, ``rotation`` (the identity: the plies' default fibre direction is the axis, as on a
+    plate), ``radius``, ``angle``, ``length``, ``width`` (the arc R angle).
     """
     length = check_positive("panel length", length)
     radius = check_positive("panel radius", radius)
@@ -45,15 +52,30 @@ def cylindrical_panel_mesh(length: float, radius: float, angle: float, nx: int, 
     nodes[:, 3] = 1.0
     nodes[:, 7], nodes[:, 8] = np.cos(T), -np.sin(T)
     node_id = np.arange(X.size).reshape(nx + 1, ny + 1)
+    column = np.tile(np.arange(ny + 1), nx + 1)
+    left_id = node_id.copy()  # the nodes an element starting at column j uses there
+    ties = []
+    for j in sorted(set(int(c) for c in split_at)):
+        if not 0 < j < ny:
+            raise ValueError(f"split_at column {j} is not an interior column (0 < j < {ny})")
+        left_id[:, j] = nodes.shape[0] + np.arange(nx + 1)
+        nodes = np.vstack([nodes, nodes[node_id[:, j]]])
+        column = np.concatenate([column, np.full(nx + 1, j)])
+        ties += [Tie(node=int(c), master=int(m), components=(0, 1, 2, 3, 4, 5))
+                 for c, m in zip(left_id[:, j], node_id[:, j])]
     ei, ej = (a.reshape(-1) for a in np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij"))
-    elements = np.stack([node_id[ei, ej], node_id[ei + 1, ej], node_id[ei + 1, ej + 1], node_id[ei, ej + 1]],
+    elements = np.stack([left_id[ei, ej], left_id[ei + 1, ej], node_id[ei + 1, ej + 1], node_id[ei, ej + 1]],
                         axis=1).astype(np.int64)
+    junctions = np.array([(i * ny + j - 1, 3, i * ny + j, 2) for j in sorted(set(split_at)) for i in range(nx)],
+                         dtype=np.int64).reshape(-1, 4)
     size = np.tile([length / nx, radius * angle / ny], (nx * ny, 1))
-    edge_nodes = {"x_min": node_id[0, :], "x_max": node_id[nx, :], "y_min": node_id[:, 0],
-                  "y_max": node_id[:, ny]}
-    return Mesh(nodes=nodes, elements=elements, size=size, kind="plate",
-                info={"edge_nodes": edge_nodes, "theta": theta, "rotation": np.eye(3), "origin": np.zeros(3),
-                      "radius": radius, "angle": angle, "length": length, "width": radius * angle})
+    edge_nodes = {"x_min": np.unique(np.concatenate([node_id[0, :], left_id[0, :]])),
+                  "x_max": np.unique(np.concatenate([node_id[nx, :], left_id[nx, :]])),
+                  "y_min": node_id[:, 0], "y_max": node_id[:, ny]}
+    return Mesh(nodes=nodes, elements=elements, size=size, ties=tuple(ties), junctions=junctions, kind="plate",
+                info={"edge_nodes": edge_nodes, "theta": theta, "column": column, "rotation": np.eye(3),
+                      "origin": np.zeros(3), "radius": radius, "angle": angle, "length": length,
+                      "width": radius * angle})
 
 
 def shear_diaphragm_conditions(mesh: Mesh) -> np.ndarray:
@@ -82,6 +104,17 @@ def shear_diaphragm_conditions(mesh: Mesh) -> np.ndarray:
                 row([(9 * nd + base + k, n[k]) for k in range(3)])
                 row([(9 * nd + base, 1.0)])
     return np.array(rows)
+
+
+def shear_diaphragm_basis_free(mesh: Mesh, B) -> np.ndarray:
+    """(n_free, k) orthonormal basis of the free coordinates (q = B q_free + q_fixed, a model's
+    constraints: a split panel's ties) whose displacements meet the shear diaphragms: the null space of
+    C B by SVD. Dense: for verification meshes."""
+    CB = shear_diaphragm_conditions(mesh) @ B
+    CB = CB.toarray() if hasattr(CB, "toarray") else np.asarray(CB)
+    _, sv, vt = np.linalg.svd(CB)
+    rank = int((sv > 1e-10 * sv[0]).sum())
+    return vt[rank:].T.copy()
 
 
 def shear_diaphragm_basis(mesh: Mesh):
