@@ -36,6 +36,15 @@ def test_bad_windio_geometry_is_one_line(change, words):
     assert words in msg and "\n" not in msg
 
 
+def test_layer_edges_is_a_windio_key():
+    """layer_edges on another geometry kind is refused in one line (it would do nothing there)."""
+    for kw, words in (({"kind": "blade", "layer_edges": "bonded"}, "applies to kind = 'windio' only"),
+                      ({"kind": "blade", "layer_edges": "glued"}, "geometry.layer_edges")):
+        with pytest.raises(InputError) as err:
+            GeometryConfig(**kw)
+        assert words in str(err.value) and "\n" not in str(err.value)
+
+
 def test_no_internal_structure_needs_the_fallback():
     from ancf_taichi.geometry.windio_mesh import WindioMeshOptions, windio_mesh
 
