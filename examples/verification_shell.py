@@ -118,9 +118,11 @@ def main(argv=None):
 
         n_top = ccx_meshes[-1]
         base = ccx_frequencies(n_top, layup(n_top))
-        rows = [(f"ANCF {n} x {n}", ancf_frequencies(n, laminate=layup(n))) for n in ancf_meshes + (2 * ancf_meshes[-1],)]
+        rows = [(f"ANCF {n} x {n}", ancf_frequencies(n, laminate=layup(n)))
+                for n in ancf_meshes + (2 * ancf_meshes[-1],)]
         rows += [(f"CalculiX S8R {n} x {n}", ccx_frequencies(n, layup(n))) for n in ccx_meshes[:-1]]
-        rows += [(f"CalculiX S8R {n} x {n}, G13 = G23 x 100", ccx_frequencies(n, layup(n), "rigid")) for n in ccx_meshes]
+        rows += [(f"CalculiX S8R {n} x {n}, G13 = G23 x 100", ccx_frequencies(n, layup(n), "rigid"))
+                 for n in ccx_meshes]
         table("Laminate jump (half the arc the skin above, half a 34 mm glass-UD laminate; outer surface meshed): "
               f"against CalculiX S8R {n_top} x {n_top}", f"CalculiX {n_top} x {n_top}", base, rows)
     else:

@@ -91,7 +91,8 @@ def test_cylindrical_panel_skin_laminate_against_calculix(tmp_path):
     # the comparison sees the fibre frame: the same plies with their fibres around the panel are more
     # than 5 % off CalculiX's (fibres along the axis) in some of the first five modes
     around = Laminate(plies=lam.plies, reference="outer", ref_dir=(0.0, 1.0, 0.0))
-    f_around = _ancf_frequencies(8, 8, section=lambda mesh: LaminatedSkin(mesh, [around] * mesh.n_elements).shell_section())
+    f_around = _ancf_frequencies(
+        8, 8, section=lambda mesh: LaminatedSkin(mesh, [around] * mesh.n_elements).shell_section())
     assert np.max(np.abs(f_around[:5] / f_ccx[:5] - 1)) > 0.05
 
 

@@ -195,7 +195,8 @@ def test_bonded_layer_edges_keep_rigid_motion_free_and_the_global_modes(tmp_path
     mesh = model.mesh
     assert mesh.junctions.shape[0] > 2 * (mesh.info["stations"].size - 1)  # more than the TE corners
     c, s_ = np.cos(0.4), np.sin(0.4)
-    Rm = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]]) @ np.array([[1.0, 0.0, 0.0], [0.0, c, -s_], [0.0, s_, c]])
+    Rm = (np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+          @ np.array([[1.0, 0.0, 0.0], [0.0, c, -s_], [0.0, s_, c]]))
     X = mesh.nodes.reshape(-1, 3, 3)  # r, r_x, r_y per node
     moved = np.einsum("ij,nkj->nki", Rm, X)
     moved[:, 0] += np.array([3.0, -2.0, 5.0])

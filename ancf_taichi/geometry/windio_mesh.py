@@ -353,7 +353,8 @@ def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
     info = {"part": part, "skin": part, "element_s": np.asarray(el_s), "element_nd": np.asarray(el_nd),
             "stations": s_st, "station": np.concatenate(node_S), "columns": cols, "surface": surface,
             "keypoints": kp, "column_X": X, "webs": web_info, "span": L, "turbine": bd.turbine, "options": opt,
-            "skin_grid": skin_ids, "skin_left_grid": left_ids, "split_columns": split, "panel_grid": panel_ids, "skin_elements": skin_el, "panel_elements": panel_el,
+            "skin_grid": skin_ids, "skin_left_grid": left_ids, "split_columns": split, "panel_grid": panel_ids,
+            "skin_elements": skin_el, "panel_elements": panel_el,
             "part_names": ["skin", "te_panel"] + [w.name for w in webs],
             # edge loads: the skin node column nearest the LE at the tip (x = 0 sides of the elements
             # starting there), root to tip: a span-wise line load (loads.edge, edge = "le")

@@ -87,6 +87,7 @@ def _product_operator(A):
         return A
     return A.toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
 
+
 class HHTAlpha:
     """HHT-alpha integrator with error control and modified Newton (see the module docstring).
 
