@@ -275,30 +275,57 @@ def fitted_offsets(smesh: ShellModel, laminates: list, max_depth: float = MAX_IN
     return np.where(changed, np.minimum(own, fit), own), changed
 
 
-def composite_lines(smesh: ShellModel, laminates: list, ref_dirs: np.ndarray, offset: str = "laminate",
-                    transverse_shear: str = "file") -> list:
-    """``*MATERIAL``, ``*ORIENTATION`` and ``*SHELL SECTION, COMPOSITE`` cards of the blade elements.
-
-    ``laminates``: one materials.Laminate per *ANCF* element, ``ref_dirs`` (n_ancf, 3) their fibre
-    reference directions. Per shell element: an ELSET, one rectangular orientation per distinct ply
-    angle (local x along the fibre, cos t e1 + sin t e2, local y = n x x, so local z is the outward
-    normal: +theta right-handed about the outward normal, as on the ANCF side), and a composite section
-    whose layers are the plies in *reverse* order (CalculiX's layer 1 lies on the negative-normal side;
-    the layup lists plies from the outer reference surface inward) with OFFSET = 0.5 - z_top / h (0.5:
-    the meshed outer surface is the laminate's top face, the plies lie inward; notes in
-    docs/validation.md). No ``*NORMAL`` cards (ccx 2.20 crashes on them with composite sections).
-    ``offset = "mid"`` writes OFFSET = 0 (the laminate centred on the meshed surface; diagnosis only);
-    ``"fitted"``: :func:`fitted_offsets` (the laminate's own offset except where it cannot fit inward of
-    a tightly curved convex surface).
-    """
+def ply_materials(laminates, transverse_shear: str = "file") -> tuple[list, dict]:
+    """The ``*MATERIAL`` cards of the distinct ply materials of ``laminates`` (in order of appearance)
+    and each material's deck name, {name: "PLY_k"} (``transverse_shear`` as in :func:`_material_lines`)."""
     mats: dict = {}
     for lam in laminates:
         for p in lam.plies:
             mats.setdefault(p.material.name, p.material)
     mat_id = {name: f"PLY_{k + 1}" for k, name in enumerate(mats)}
-    L = ["** composite plies: " + ", ".join(f"{mat_id[n]} = {n}" for n in mats)]
+    lines = []
     for name, m in mats.items():
-        L += _material_lines(mat_id[name], m, transverse_shear)
+        lines += _material_lines(mat_id[name], m, transverse_shear)
+    return lines, mat_id
+
+
+def laminate_section_lines(k: int, lam, e1, e2, offset: float, mat_id: dict) -> list:
+    """Shell element ``k``'s (deck number) ELSET, orientations and ``*SHELL SECTION, COMPOSITE``: one
+    rectangular orientation per distinct ply angle t (local x along the fibre, cos t e1 + sin t e2,
+    local y = -sin t e1 + cos t e2, with e1, e2 the laminate frame's in-plane axes and n = e1 x e2
+    outward: +t right-handed about the outward normal, as on the ANCF side), and the plies in *reverse*
+    order (CalculiX's layer 1 lies on the negative-normal side; a layup lists them from the reference
+    surface inward) with OFFSET ``offset``."""
+    e1, e2 = np.asarray(e1, float), np.asarray(e2, float)
+    L, ors = [], {}
+    for p in lam.plies:
+        if p.angle_deg in ors:
+            continue
+        t = np.radians(p.angle_deg)
+        a = np.cos(t) * e1 + np.sin(t) * e2
+        b = -np.sin(t) * e1 + np.cos(t) * e2
+        ors[p.angle_deg] = f"OR{k}_{len(ors) + 1}"
+        L += [f"*ORIENTATION, NAME={ors[p.angle_deg]}, SYSTEM=RECTANGULAR",
+              ", ".join(_fmt(x) for x in np.concatenate([a, b]))]
+    L += [f"*ELSET, ELSET=C{k}", f"{k},", f"*SHELL SECTION, ELSET=C{k}, COMPOSITE, OFFSET={_fmt(offset)}"]
+    L += [f"{_fmt(p.thickness)}, , {mat_id[p.material.name]}, {ors[p.angle_deg]}" for p in reversed(lam.plies)]
+    return L
+
+
+def composite_lines(smesh: ShellModel, laminates: list, ref_dirs: np.ndarray, offset: str = "laminate",
+                    transverse_shear: str = "file") -> list:
+    """``*MATERIAL``, ``*ORIENTATION`` and ``*SHELL SECTION, COMPOSITE`` cards of the blade elements.
+
+    ``laminates``: one materials.Laminate per *ANCF* element, ``ref_dirs`` (n_ancf, 3) their fibre
+    reference directions. Per shell element: :func:`laminate_section_lines` in its laminate frame, with
+    OFFSET = 0.5 - z_top / h (0.5: the meshed outer surface is the laminate's top face, the plies lie
+    inward; notes in docs/validation.md). No ``*NORMAL`` cards (ccx 2.20 crashes on them with composite
+    sections). ``offset = "mid"`` writes OFFSET = 0 (the laminate centred on the meshed surface; diagnosis only);
+    ``"fitted"``: :func:`fitted_offsets` (the laminate's own offset except where it cannot fit inward of
+    a tightly curved convex surface).
+    """
+    plies, mat_id = ply_materials(laminates, transverse_shear)
+    L = ["** composite plies: " + ", ".join(f"{mat_id[n]} = {n}" for n in mat_id)] + plies
     frames = shell_frames(smesh, ref_dirs)
     if offset == "fitted":
         offsets, changed = fitted_offsets(smesh, laminates)
@@ -308,22 +335,8 @@ def composite_lines(smesh: ShellModel, laminates: list, ref_dirs: np.ndarray, of
     for k in range(smesh.n_elements):
         lam = laminates[int(smesh.source_element[k])]
         e1, e2, _ = frames[k]
-        ors = {}
-        for p in lam.plies:
-            if p.angle_deg in ors:
-                continue
-            t = np.radians(p.angle_deg)
-            a = np.cos(t) * e1 + np.sin(t) * e2
-            b = -np.sin(t) * e1 + np.cos(t) * e2
-            ors[p.angle_deg] = f"OR{k + 1}_{len(ors) + 1}"
-            L += [f"*ORIENTATION, NAME={ors[p.angle_deg]}, SYSTEM=RECTANGULAR",
-                  ", ".join(_fmt(x) for x in np.concatenate([a, b]))]
         off = {"laminate": 0.5 - lam.z_reference / lam.thickness, "mid": 0.0}.get(offset)
-        off = offsets[k] if off is None else off
-        L += [f"*ELSET, ELSET=C{k + 1}", f"{k + 1},",
-              f"*SHELL SECTION, ELSET=C{k + 1}, COMPOSITE, OFFSET={_fmt(off)}"]
-        L += [f"{_fmt(p.thickness)}, , {mat_id[p.material.name]}, {ors[p.angle_deg]}"
-              for p in reversed(lam.plies)]
+        L += laminate_section_lines(k + 1, lam, e1, e2, offsets[k] if off is None else off, mat_id)
     return L
 
 

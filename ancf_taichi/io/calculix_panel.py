@@ -9,13 +9,13 @@ the four corners hold all three translations; no rotation is held. The section i
 the laminate's plies (the isotropic shorthand is a one-ply laminate): one orientation per element with
 local x along the panel axis (the plies' fibre reference, as on the ANCF side) and local y along the
 circumferential tangent, plies in reverse order and OFFSET = 0.5 - z_top / h, as the blade decks write
-them (``calculix_deck.composite_lines``).
+them (``calculix_deck.laminate_section_lines``).
 """
 from __future__ import annotations
 
 import math
 
-from .calculix_deck import _fmt, _id_lines, _material_lines
+from .calculix_deck import _fmt, _id_lines, laminate_section_lines, ply_materials
 
 PANEL_ELEMENTS = ("S8R", "S4")
 
@@ -58,31 +58,13 @@ def panel_deck(length: float, radius: float, angle: float, nx: int, ny: int, lam
         lines += [f"*NSET, NSET={name}"] + _id_lines(sorted(n - 1 for n in members))  # 0-based in
     lines += ["*TRANSFORM, NSET=STRAIGHT, TYPE=C", "0., 0., 0., 1., 0., 0.",
               "*BOUNDARY", "CURVED, 2, 3", "STRAIGHT, 1, 1", "STRAIGHT, 3, 3", "CORNERS, 1, 3"]
-    mats = {}
-    for lam in laminates:
-        for p in lam.plies:
-            mats.setdefault(p.material.name, p.material)
-    mat_id = {name: f"PLY_{k + 1}" for k, name in enumerate(mats)}
-    for name, m in mats.items():
-        lines += _material_lines(mat_id[name], m, transverse_shear)
+    plies, mat_id = ply_materials(laminates, transverse_shear)
+    lines += plies
     for a in range(nx):
         for c in range(ny):
-            k = a * ny + c + 1
-            laminate = laminates[k - 1]
-            offset = 0.5 - laminate.z_reference / laminate.thickness
-            t = -angle / 2 + angle * (c + 0.5) / ny
-            ors = {}
-            for p in laminate.plies:
-                if p.angle_deg in ors:
-                    continue
-                ors[p.angle_deg] = f"OR{k}_{len(ors) + 1}"
-                w = math.radians(p.angle_deg)  # fibre: cos w e_x + sin w e_theta, right-handed about n
-                e1 = (math.cos(w), math.sin(w) * math.cos(t), -math.sin(w) * math.sin(t))
-                e2 = (-math.sin(w), math.cos(w) * math.cos(t), -math.cos(w) * math.sin(t))
-                lines += [f"*ORIENTATION, NAME={ors[p.angle_deg]}, SYSTEM=RECTANGULAR",
-                          ", ".join(_fmt(v) for v in e1 + e2)]
-            lines += [f"*ELSET, ELSET=C{k}", f"{k},", f"*SHELL SECTION, ELSET=C{k}, COMPOSITE, OFFSET={_fmt(offset)}"]
-            lines += [f"{_fmt(p.thickness)}, , {mat_id[p.material.name]}, {ors[p.angle_deg]}"
-                      for p in reversed(laminate.plies)]
+            lam = laminates[a * ny + c]
+            t = -angle / 2 + angle * (c + 0.5) / ny  # the laminate frame: the axis and the arc's tangent
+            lines += laminate_section_lines(a * ny + c + 1, lam, (1.0, 0.0, 0.0), (0.0, math.cos(t), -math.sin(t)),
+                                            0.5 - lam.z_reference / lam.thickness, mat_id)
     lines += ["*STEP", "*FREQUENCY", f"{int(n_modes)}", "*END STEP"]
     return "\n".join(lines) + "\n"
