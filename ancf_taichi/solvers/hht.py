@@ -422,6 +422,17 @@ class _HHTRun:
         d = self.J.solve(self.Q - rhs) - self.a
         return self.a + d - self.J.solve(self.M_op @ d)
 
+    def residual(self, a1, q_base, v_base, h, t1):
+        """(q1, v1, Q1, Qe1, R, |R|) of the Newton iterate a1: the step's end state, its forces and the
+        HHT residual ``R = M a1 - (1 + alpha) Q1 + alpha Q_n`` with its norm (nan or inf where R is not
+        finite, as np.linalg.norm)."""
+        m = self.m
+        q1 = q_base + (m.beta * h * h) * a1
+        v1 = v_base + (m.gamma * h) * a1
+        Q1, Qe1 = self.forces(q1, v1, t1)
+        R = self.M_op @ a1 - (1.0 + m.alpha) * Q1 + m.alpha * self.Q
+        return q1, v1, Q1, Qe1, R, math.sqrt(R @ R)
+
     def newton(self, h, t1, full=False):
         """Modified Newton on a1 (``full``: Newton, the tangent re-evaluated at every iterate). Returns
         (ok, (a1, q1, v1) or None, info).
@@ -430,7 +441,7 @@ class _HHTRun:
         given up at once (a shorter step is cheaper); where it cannot (fixed steps, h = h_min) the rate is
         measured over two iterations and no verdict is taken on the first ratio (see below)."""
         m = self.m
-        al, be, ga = m.alpha, m.beta, m.gamma
+        be, ga = m.beta, m.gamma
         q, v, a = self.q, self.v, self.a
         q_base = q + h * v + (0.5 * h * h * (1.0 - 2.0 * be)) * a
         v_base = v + (h * (1.0 - ga)) * a
@@ -445,24 +456,16 @@ class _HHTRun:
         theta_max = 0.0
         rn = np.nan
         for k in range(m.max_newton):
-            q1 = q_base + (be * h * h) * a1
-            v1 = v_base + (ga * h) * a1
-            Q1, Qe1 = self.forces(q1, v1, t1)
-            R = self.M_op @ a1 - (1.0 + al) * Q1 + al * self.Q
-            rn = math.sqrt(R @ R)  # as np.linalg.norm: nan or inf for a non-finite R
+            q1, v1, Q1, Qe1, R, rn = self.residual(a1, q_base, v_base, h, t1)
             if k == 0 and m.predictor == "split" and not rn <= math.sqrt(self.Q @ self.Q):
                 # |R(a_n)| above |Q_n|: a_n has driven unresolved stiff modes out of balance (their force
                 # raised (omega h)^2 / 2 times); try the split predictor and keep the smaller residual
-                # (the split's correction uses K_J, which a large rotation since the tangent turns
-                # against the motion: there a_n can be the better start)
+                # (the split's correction uses K_J, which turns against the motion where the tangent was
+                # taken before a large rotation: there a_n can be the better start)
                 a_s = self.predict(h, q_base, v_base)
-                q_s = q_base + (be * h * h) * a_s
-                v_s = v_base + (ga * h) * a_s
-                Q_s, Qe_s = self.forces(q_s, v_s, t1)
-                R_s = self.M_op @ a_s - (1.0 + al) * Q_s + al * self.Q
-                rn_s = math.sqrt(R_s @ R_s)
-                if rn_s < rn or not np.isfinite(rn):
-                    a1, q1, v1, Q1, Qe1, R, rn = a_s, q_s, v_s, Q_s, Qe_s, R_s, rn_s
+                trial = self.residual(a_s, q_base, v_base, h, t1)
+                if trial[-1] < rn or not np.isfinite(rn):
+                    a1, (q1, v1, Q1, Qe1, R, rn) = a_s, trial
                     self.count["split_predictions"] += 1
             if not np.isfinite(rn):
                 return False, None, dict(reason="non-finite residual", residual=rn, iterations=k + 1)
