@@ -139,7 +139,6 @@ def main(argv=None) -> int:
     sys.path.insert(0, str(ROOT))
     from ancf_taichi.io.results import write_json
 
-    args.out.parent.mkdir(parents=True, exist_ok=True)
     write_json(args.out, results)
     print(f"wrote {args.out}")
     return 0

@@ -62,7 +62,6 @@ def main(argv=None) -> int:
         print(f"| {t} | {f('wall_s')} | {f('cpu_s')} | {f('children_cpu_s')} |")
     from ancf_taichi.io.results import write_json
 
-    args.out.parent.mkdir(parents=True, exist_ok=True)
     write_json(args.out, res)
     print(f"results written to {args.out}")
     return 0

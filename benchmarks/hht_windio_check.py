@@ -155,7 +155,6 @@ def main(argv=None) -> int:
             print(f"{a:>14} | {b:>12} | {d:.3e}")
     res["times"] = times.tolist()
     res["load_avg_end"] = os.getloadavg()
-    args.out.parent.mkdir(parents=True, exist_ok=True)
     write_json(args.out, res)
     print(f"wrote {args.out}")
     return 0

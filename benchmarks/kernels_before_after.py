@@ -106,7 +106,6 @@ def main(argv=None) -> int:
     print(f"load average {os.getloadavg()}")
     from ancf_taichi.io.results import write_json
 
-    args.out.parent.mkdir(parents=True, exist_ok=True)
     write_json(args.out, out)
     print(f"wrote {args.out}")
     return 0

@@ -76,7 +76,6 @@ def main(argv=None):
     from ancf_taichi.io.results import write_json
 
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     write_json(out, {"rows": rows, "repeat": args.repeat, "rounds": args.rounds, "sections": args.sections})
     print(out)
 

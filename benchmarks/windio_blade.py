@@ -171,7 +171,6 @@ def main(argv=None) -> int:
     for name, t in res["stages"].items():
         print(f"{name:>10} | {t['wall_s']:9.2f} | {t['cpu_s']:9.2f} | {t['peak_rss_mb']:13.0f}")
     print(f"load average {res['load_avg_start']} -> {res['load_avg_end']}")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
     write_json(args.out, res)
     print(f"wrote {args.out}")
     return 0

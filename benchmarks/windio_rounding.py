@@ -80,7 +80,6 @@ def main(argv=None) -> int:
               f"{r['k_diag_max']:10.3g} | {r['k_diag_max_part']} s={r['k_diag_max_s']} | "
               f"{'ok' if st['converged'] else 'FAILED'} {st['steps']} steps, {st['iterations']} it, "
               f"{st['wall_s']:.1f} s, tip {np.round(st['tip_mean_m'], 4).tolist()}")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
     write_json(args.out, {"tolerance": args.tolerance, "rows": rows})
     print(f"wrote {args.out}")
     return 0
