@@ -9,7 +9,6 @@ Prints a table per grid and writes JSON (default benchmarks/results/windio_round
 from __future__ import annotations
 
 import argparse
-import json
 import tempfile
 import time
 from pathlib import Path
