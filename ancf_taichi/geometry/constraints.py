@@ -185,6 +185,14 @@ def normal_slope_conditions(mesh: Mesh, cross: dict) -> list:
     return out
 
 
+def null_space(C: np.ndarray) -> np.ndarray:
+    """(k, n) orthonormal rows spanning the null space of the dense (m, n) matrix C, by SVD: the right
+    singular vectors beyond its numerical rank (singular values above 1e-10 of the largest)."""
+    _, sv, vt = np.linalg.svd(C)
+    rank = int((sv > 1e-10 * sv[0]).sum())
+    return vt[rank:]
+
+
 def impose_conditions(c: Constraints, conditions) -> Constraints:
     """The constraints with the homogeneous linear conditions sum_i a_i q[i] = 0 added, each a dict
     {full index i: a_i} (the reference configuration must satisfy them).
@@ -232,9 +240,7 @@ def impose_conditions(c: Constraints, conditions) -> Constraints:
     for grp in groups.values():
         grp = sorted(grp)
         C = np.array([[row.get(j, 0.0) for j in grp] for row in rows if any(j in row for j in grp)])
-        _, sv, vt = np.linalg.svd(C)
-        rank = int((sv > 1e-10 * sv[0]).sum())
-        for z in vt[rank:]:
+        for z in null_space(C):
             for i, j in enumerate(grp):
                 if abs(z[i]) > 1e-15:
                     ri.append(j)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import check_int, check_positive, check_range
+from .constraints import null_space
 from .mesh import Mesh, Tie
 
 
@@ -34,9 +35,9 @@ def cylindrical_panel_mesh(length: float, radius: float, angle: float, nx: int, 
     bonded to their neighbour (``mesh.junctions``).
 
     ``info``: ``edge_nodes`` (x_min, x_max: the curved edges, split copies included; y_min, y_max: the
-    straight ones), ``theta`` (ny + 1,) the node columns' polar angles, ``column`` (n_nodes,) each
-    node's column, ``rotation`` (the identity: the plies' default fibre direction is the axis, as on a
-    plate), ``radius``, ``angle``, ``length``, ``width`` (the arc R angle).
+    straight ones), ``theta`` (ny + 1,) the node columns' polar angles, ``rotation`` (the identity: the
+    plies' default fibre direction is the axis, as on a plate), ``radius``, ``angle``, ``length``,
+    ``width`` (the arc R angle).
     """
     length = check_positive("panel length", length)
     radius = check_positive("panel radius", radius)
@@ -52,28 +53,27 @@ def cylindrical_panel_mesh(length: float, radius: float, angle: float, nx: int, 
     nodes[:, 3] = 1.0
     nodes[:, 7], nodes[:, 8] = np.cos(T), -np.sin(T)
     node_id = np.arange(X.size).reshape(nx + 1, ny + 1)
-    column = np.tile(np.arange(ny + 1), nx + 1)
     left_id = node_id.copy()  # the nodes an element starting at column j uses there
     ties = []
-    for j in sorted(set(int(c) for c in split_at)):
+    splits = sorted(set(int(c) for c in split_at))
+    for j in splits:
         if not 0 < j < ny:
             raise ValueError(f"split_at column {j} is not an interior column (0 < j < {ny})")
         left_id[:, j] = nodes.shape[0] + np.arange(nx + 1)
         nodes = np.vstack([nodes, nodes[node_id[:, j]]])
-        column = np.concatenate([column, np.full(nx + 1, j)])
         ties += [Tie(node=int(c), master=int(m), components=(0, 1, 2, 3, 4, 5))
                  for c, m in zip(left_id[:, j], node_id[:, j])]
     ei, ej = (a.reshape(-1) for a in np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij"))
     elements = np.stack([left_id[ei, ej], left_id[ei + 1, ej], node_id[ei + 1, ej + 1], node_id[ei, ej + 1]],
                         axis=1).astype(np.int64)
-    junctions = np.array([(i * ny + j - 1, 3, i * ny + j, 2) for j in sorted(set(split_at)) for i in range(nx)],
+    junctions = np.array([(i * ny + j - 1, 3, i * ny + j, 2) for j in splits for i in range(nx)],
                          dtype=np.int64).reshape(-1, 4)
     size = np.tile([length / nx, radius * angle / ny], (nx * ny, 1))
     edge_nodes = {"x_min": np.unique(np.concatenate([node_id[0, :], left_id[0, :]])),
                   "x_max": np.unique(np.concatenate([node_id[nx, :], left_id[nx, :]])),
                   "y_min": node_id[:, 0], "y_max": node_id[:, ny]}
     return Mesh(nodes=nodes, elements=elements, size=size, ties=tuple(ties), junctions=junctions, kind="plate",
-                info={"edge_nodes": edge_nodes, "theta": theta, "column": column, "rotation": np.eye(3),
+                info={"edge_nodes": edge_nodes, "theta": theta, "rotation": np.eye(3),
                       "origin": np.zeros(3), "radius": radius, "angle": angle, "length": length,
                       "width": radius * angle})
 
@@ -111,10 +111,7 @@ def shear_diaphragm_basis_free(mesh: Mesh, B) -> np.ndarray:
     constraints: a split panel's ties) whose displacements meet the shear diaphragms: the null space of
     C B by SVD. Dense: for verification meshes."""
     CB = shear_diaphragm_conditions(mesh) @ B
-    CB = CB.toarray() if hasattr(CB, "toarray") else np.asarray(CB)
-    _, sv, vt = np.linalg.svd(CB)
-    rank = int((sv > 1e-10 * sv[0]).sum())
-    return vt[rank:].T.copy()
+    return null_space(CB.toarray() if hasattr(CB, "toarray") else np.asarray(CB)).T.copy()
 
 
 def shear_diaphragm_basis(mesh: Mesh):
@@ -130,12 +127,7 @@ def shear_diaphragm_basis(mesh: Mesh):
     col = 0
     for nd in range(mesh.n_nodes):
         Cn = C[node_of_row == nd][:, 9 * nd: 9 * nd + 9]
-        if Cn.shape[0] == 0:
-            block = np.eye(9)
-        else:
-            _, sv, vt = np.linalg.svd(Cn)
-            rank = int((sv > 1e-10 * sv[0]).sum())
-            block = vt[rank:].T
+        block = np.eye(9) if Cn.shape[0] == 0 else null_space(Cn).T
         r, c = np.nonzero(np.abs(block) > 1e-15)
         rows.append(9 * nd + r)
         cols.append(col + c)

@@ -12,8 +12,8 @@ arguments. It draws, writes the PNG atomically (plots._save), answers ``ok`` and
 while the worker draws), :meth:`PlotWorker.result` waits for the figure; :meth:`PlotWorker.draw` is the
 two in turn. If the worker is gone, answers anything else or takes longer than ``timeout`` seconds, the
 figure is drawn in this process instead, so a figure is never lost to the worker. The child runs in its
-own session (a Ctrl-C in the terminal interrupts the run, not
-the worker) and exits when its standard input closes, i.e. when the parent ends or dies.
+own session (a Ctrl-C in the terminal interrupts the run, not the worker) and exits when its standard
+input closes, i.e. when the parent ends or dies.
 """
 from __future__ import annotations
 
