@@ -66,26 +66,15 @@ def _raise_interrupt(signum, frame):
 def continued_checkpoint(path: Path, case) -> dict:
     """Copy the checkpoint ``path`` into ``case``'s output folder with ``case``'s TOML, after checking that
     it was written for the same case (output folder and ``LATER_KEYS`` aside); what it held."""
-    import tomllib
-
     import numpy as np
 
+    from ancf_taichi.analyses.transient import case_differences
     from ancf_taichi.io.case_toml import case_to_toml
     from ancf_taichi.io.results import read_npz, write_npz
 
     data = read_npz(path)
-    old, new = tomllib.loads(str(data["case_toml"])), tomllib.loads(case_to_toml(case))
-    old["output"]["dir"] = new["output"]["dir"]
-    for section, keys in LATER_KEYS.items():
-        for key, value in keys.items():
-            old[section].setdefault(key, value)
-    if old != new:
-        def flat(d, pre=""):
-            return {f"{pre}{k}": v for key, val in d.items()
-                    for k, v in (flat(val, f"{key}.").items() if isinstance(val, dict) else [(key, val)])}
-
-        fo, fn = flat(old), flat(new)
-        diff = sorted(k for k in set(fo) | set(fn) if fo.get(k) != fn.get(k))
+    diff = case_differences(str(data["case_toml"]), case, assumed=LATER_KEYS, ignore=("output.dir",))
+    if diff:
         sys.exit(f"--continue-from {path}: the checkpoint belongs to another case (differs in {', '.join(diff)})")
     out = Path(case.output.dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -240,10 +240,12 @@ class _Progress:
             self.bar.close()
 
 
-def _case_differences(stored_toml: str, case) -> list:
-    """The case keys in which the checkpoint's case (``stored_toml``) differs from ``case``. A key the
-    stored case lacks (a checkpoint written before the key existed) counts only if ``case`` does not hold
-    it at its default: a new key's default keeps the behaviour of the code that had none."""
+def case_differences(stored_toml: str, case, *, assumed: dict | None = None, ignore=()) -> list:
+    """The case keys ("section.key") in which the checkpoint's case (``stored_toml``) differs from
+    ``case``, leaving out those in ``ignore``. A key the stored case lacks (a checkpoint written before
+    the key existed) takes its value from ``assumed`` ({section: {key: value}}: what the older code did
+    without it) if given there, and otherwise counts only if ``case`` does not hold it at its default:
+    a new key's default keeps the behaviour of the code that had none."""
     import dataclasses
     import tomllib
 
@@ -257,10 +259,13 @@ def _case_differences(stored_toml: str, case) -> list:
         old = flat(tomllib.loads(stored_toml))
     except tomllib.TOMLDecodeError:
         return ["(the checkpoint's case does not parse)"]
+    for section, keys in (assumed or {}).items():
+        for name, value in keys.items():
+            old.setdefault(f"{section}.{name}", value)
     new = flat(tomllib.loads(case_to_toml(case)))
     differ, added = [], []
     for key in sorted(set(old) | set(new)):
-        if key in old and key in new and old[key] == new[key]:
+        if key in ignore or (key in old and key in new and old[key] == new[key]):
             continue
         section, _, name = key.partition(".")
         obj = getattr(case, section, None)
@@ -287,7 +292,7 @@ def _read_checkpoint(case) -> dict:
     data = read_npz(ck)
     stored = str(data.get("case_toml"))
     if stored != case_to_toml(case):
-        differ = _case_differences(stored, case)
+        differ = case_differences(stored, case)
         if differ:
             raise InputError(f"--resume: the checkpoint in {str(out)!r} belongs to another case (its case file "
                              f"or overrides differ in {', '.join(differ[:6])}{', ...' if len(differ) > 6 else ''})")
