@@ -167,15 +167,6 @@ def section_nodes(surface: BladeSurface, kp: Keypoints, X: np.ndarray, s: float)
     return surface.point(s, nd), surface.d_dnd(s, nd) * column_slopes(X, nd)[:, None]
 
 
-def _node_copy(blocks: list, node: int) -> np.ndarray:
-    """(1, 9) a copy of node ``node``'s coordinates from the list of node blocks made so far."""
-    for block in blocks:
-        if node < len(block):
-            return block[node][None].copy()
-        node -= len(block)
-    raise IndexError(node)
-
-
 def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
     """The shell mesh of a :class:`~ancf_taichi.geometry.windio_blade.BladeDescription`.
 
@@ -268,10 +259,10 @@ def windio_mesh(bd, opt: WindioMeshOptions) -> Mesh:
     left_ids = skin_ids.copy()
     split = ([int(c) for c in np.unique(kp.offsets) if 0 < c < n_cols - 1]
              if opt.layer_edges == "bonded" else [])
-    for c in split:
-        for j in range(n_st):
-            left_ids[j, c] = add_nodes(_node_copy(nodes, int(skin_ids[j, c])), S_st[j])[0]
-            ties.append(Tie(node=int(left_ids[j, c]), master=int(skin_ids[j, c]), components=EDGE_TIE_COMPONENTS))
+    for c in split:  # node block j holds station j's skin nodes in column order
+        left_ids[:, c] = add_nodes(np.stack([nodes[j][c] for j in range(n_st)]), S_st)
+        ties += [Tie(node=int(left_ids[j, c]), master=int(skin_ids[j, c]), components=EDGE_TIE_COMPONENTS)
+                 for j in range(n_st)]
     b = np.diff(S_st)
     skin_el = np.zeros((n_st - 1, n_cols - 1), np.int64)
     panel_el = np.zeros(n_st - 1, np.int64)
