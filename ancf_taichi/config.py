@@ -129,8 +129,7 @@ class GeometryConfig:
 
     def __post_init__(self):
         check_choice("geometry.kind", self.kind, ("blade", "plate", "windio"))
-        check_choice("geometry.layer_edges", self.layer_edges, ("continuous", "bonded"))
-        if self.layer_edges != "continuous" and self.kind != "windio":
+        if self.layer_edges != "continuous" and self.kind != "windio":  # windio: WindioMeshOptions checks it
             raise InputError(f"geometry.layer_edges = {self.layer_edges!r} applies to kind = 'windio' only "
                              f"(kind = {self.kind!r} meshes keep one node column at their region boundaries)")
         if self.kind == "windio":
