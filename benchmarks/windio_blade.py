@@ -8,7 +8,16 @@ and process CPU) with the peak resident memory after it:
 * ``modes``       - the first ``--modes`` modes (shift-invert Lanczos about the reference);
 * ``linear``      - linear static deflection under gravity (flapwise, the blade's own -z);
 * ``nonlinear``   - nonlinear static under gravity in ``--load-steps`` load steps;
-* ``transient``   - ``--t-end`` s of gravity applied suddenly from rest (HHT, adaptive).
+* ``transient``   - ``--t-end`` s of gravity applied suddenly from rest (HHT, adaptive), with the blade's
+  structural damping as stiffness-proportional Rayleigh damping ``C = b K(q0)`` (``--rayleigh A B``;
+  default ``b = BLADE_DAMPING_S``).
+
+The damping: the IEA-15 OpenFAST model's BeamDyn blade file (IEAWindTask37/IEA-15-240-RWT,
+``OpenFAST/IEA-15-240-RWT/IEA-15-240-RWT_BeamDyn_blade.dat``, ``damp_type = 1``) damps the blade
+stiffness-proportionally with ``mu = 2.28e-3`` to ``2.97e-3`` s by strain component; ``b = 2.5e-3`` s lies
+between them (damping ratio ``b omega / 2``: 0.40 % at f1 = 0.51 Hz, 2.8 % at f6 = 3.6 Hz). Without it the
+modes that HHT resolves ring on, the local TE-strip motion among them, and the step collapses: the undamped
+40 x 32 run (``--rayleigh 0 0``) took 36 736 steps and 2 h for 10 s (docs/windio.md, "Benchmark").
 
 The resolution (``--sections`` span sections, ``--around`` elements around the section) should be the
 one the convergence table of docs/windio.md gives for f1-f6 within 1 %. Prints a table and writes JSON.
@@ -25,7 +34,8 @@ checkpoint are written, and the JSON is still written.
 Usage::
 
     python benchmarks/windio_blade.py [--turbine IEA-15-240-RWT] [--sections 30] [--around 32]
-           [--layer-edges continuous] [--t-end 10] [--skip transient] [--continue-from DIR/transient/checkpoint.npz]
+           [--layer-edges continuous] [--t-end 10] [--rayleigh 0 2.5e-3] [--skip transient]
+           [--continue-from DIR/transient/checkpoint.npz]
            [--out benchmarks/results/windio_blade_latest.json]
 """
 import argparse
@@ -43,6 +53,9 @@ DEFAULT_OUT = Path(__file__).resolve().parent / "results" / "windio_blade_latest
 STAGES = ("modes", "linear", "nonlinear", "transient")
 #: the transient's patient Newton (a tangent and a factorisation cost ~30 iterations on these blades)
 TRANSIENT_SOLVER = {"max_newton": 20, "refresh_iterations": 12, "refresh_contraction": 0.9}
+#: the blade's structural damping, stiffness-proportional (s): between the IEA-15 BeamDyn file's mu (module
+#: docstring)
+BLADE_DAMPING_S = 2.5e-3
 #: keys that entered the case file after ee7a219, with the values ee7a219 used without them (its HHT
 #: defaults, its continuous skin): a checkpoint written then continues with them
 LATER_KEYS = {"solver": dict(TRANSIENT_SOLVER), "geometry": {"layer_edges": "continuous"}}
@@ -95,6 +108,9 @@ def main(argv=None) -> int:
     ap.add_argument("--modes", type=int, default=6)
     ap.add_argument("--load-steps", type=int, default=5)
     ap.add_argument("--t-end", type=float, default=10.0)
+    ap.add_argument("--rayleigh", type=float, nargs=2, default=(0.0, BLADE_DAMPING_S), metavar=("A", "B"),
+                    help="the transient's Rayleigh damping C = A M + B K(q0) (default: 0 and the blade's "
+                         f"structural damping, B = {BLADE_DAMPING_S:g} s)")
     ap.add_argument("--skip", nargs="*", default=(), choices=STAGES)
     ap.add_argument("--continue-from", type=Path, default=None, metavar="CHECKPOINT",
                     help="continue the transient from this checkpoint.npz of an earlier run")
@@ -114,7 +130,7 @@ def main(argv=None) -> int:
                                "solver": solver, "output": {"dir": str(work / name), "vtk": False}})
 
     res = {"turbine": args.turbine, "sections": args.sections, "elements_around": args.around,
-           "layer_edges": args.layer_edges,
+           "layer_edges": args.layer_edges, "rayleigh": list(args.rayleigh),
            "cpus": os.cpu_count(), "load_avg_start": os.getloadavg(), "stages": {}}
     (model, build_times), t = timed(lambda: build_model(case({"kind": "modes"}, "model")))
     t.update(build_times)
@@ -139,7 +155,7 @@ def main(argv=None) -> int:
         from ancf_taichi.analyses.transient import run_transient
 
         solver = {"kind": "transient", "t_end": args.t_end, "dt_output": min(0.05, args.t_end / 20),
-                  **TRANSIENT_SOLVER}
+                  "rayleigh": list(args.rayleigh), **TRANSIENT_SOLVER}
         tcase = case(solver, "transient")
         if args.continue_from is not None:
             res["continued_from"] = continued_checkpoint(args.continue_from, tcase)
