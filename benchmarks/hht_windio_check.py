@@ -7,15 +7,19 @@ One model (``[geometry] kind = "windio"``, root clamped, gravity along -z, the b
   ``--predictors`` (``split``: the default; ``extrapolated``: a1 = a_n; ``installed``: the defaults of the
   ancf_taichi imported: a copy of this script run outside the repository with PYTHONPATH=<old checkout>):
   steps, rejections, Newton iterations, tangents, factorisations, wall time, the tip history;
-* two references by modal superposition, computed independently of the integrator (undamped, the step
-  load f = Q_e from rest, ``--modes`` modes from shift-invert Lanczos):
+* two references by modal superposition, computed independently of the integrator (the step load
+  f = Q_e from rest, ``--modes`` modes from shift-invert Lanczos):
 
-  - ``linear``: about the reference state, ``u(t) = u_s - sum_i phi_i (phi_i^T M u_s) cos(w_i t)`` with
-    ``u_s = K(q0)^-1 f`` (the mode-acceleration form of ``sum phi phi^T f (1 - cos w t) / w^2``: the static
-    part exact, the truncation only in the oscillating part);
+  - ``linear``: about the reference state, ``u(t) = u_s - sum_i phi_i (phi_i^T M u_s) g_i(t)`` with
+    ``u_s = K(q0)^-1 f`` (the mode-acceleration form of ``sum phi phi^T f (1 - g) / w^2``: the static
+    part exact, the truncation only in the oscillating part), ``g_i = cos(w_i t)`` undamped; with
+    ``--rayleigh A B`` (HHT's ``C = A M + B K(q0)``) the free decay of a mode of damping ratio
+    ``zeta_i = phi_i^T C phi_i / (2 w_i)`` from unit displacement at rest, ``g = (s2 e^(s1 t) - s1 e^(s2 t))
+    / (s2 - s1)``, ``s = -zeta w +- w sqrt(zeta^2 - 1)`` (exact here: the modes of K(q0) diagonalise C);
   - ``prestressed``: the same about the nonlinear static equilibrium q_s (solve_static), with K(q_s):
     the vibration linearised about the state it oscillates around, which holds the axial-compression
-    softening of the blade standing up (the nonlinear static tip is ~2 % beyond the linear one).
+    softening of the blade standing up (the nonlinear static tip is ~2 % beyond the linear one); with
+    damping, zeta_i from the diagonal of C in these modes (the off-diagonal coupling neglected).
 
   The truncated remainder ``u_s - sum phi_i phi_i^T M u_s`` at the tip is reported (it oscillates at
   frequencies above the last mode's).
@@ -43,13 +47,26 @@ DEFAULT_OUT = Path(__file__).resolve().parent / "results" / "hht_windio_check_la
 PATIENT = {"max_newton": 20, "refresh_iterations": 12, "refresh_contraction": 0.9}
 
 
-def modal_reference(model, K, M, u_s, n_modes, times, names):
-    """Tip histories (n_t, n_points, 3) of u(t) = u_s - sum phi_i (phi_i^T M u_s) cos(w_i t), the tip of
-    the truncated remainder, the frequencies (Hz)."""
+def step_decay(w, zeta, times):
+    """(n_t, k) free decay g(t) of modes (w, zeta) from g = 1, g' = 0: g'' + 2 zeta w g' + w^2 g = 0."""
+    root = w * np.sqrt(zeta.astype(complex) ** 2 - 1.0)
+    s1, s2 = -zeta * w + root, -zeta * w - root
+    t = np.asarray(times)[:, None]
+    with np.errstate(invalid="ignore"):
+        g = (s2 * np.exp(s1 * t) - s1 * np.exp(s2 * t)) / (s2 - s1)
+    g = np.where(zeta[None, :] == 0.0, np.cos(np.outer(times, w)), g.real)
+    return g
+
+
+def modal_reference(model, K, M, u_s, n_modes, times, names, C=None):
+    """Tip histories (n_t, n_points, 3) of u(t) = u_s - sum phi_i (phi_i^T M u_s) g_i(t), the tip of
+    the truncated remainder, the frequencies (Hz), the modal damping ratios."""
     from ancf_taichi.solvers.modal import natural_modes
 
     f_hz, phi = natural_modes(K, M, n_modes)
     w = 2.0 * np.pi * f_hz
+    phi = phi / np.sqrt(np.einsum("ik,ik->k", phi, M @ phi))  # mass-normalised
+    zeta = np.zeros_like(w) if C is None else np.einsum("ik,ik->k", phi, C @ phi) / (2.0 * w)
     c = phi.T @ (M @ u_s)
     q0 = model.q0
 
@@ -58,9 +75,9 @@ def modal_reference(model, K, M, u_s, n_modes, times, names):
 
     tip_phi = np.array([tip(phi[:, i]) for i in range(phi.shape[1])])  # (k, points, 3)
     tip_s = tip(u_s)
-    hist = tip_s[None] - np.einsum("ti,ipc->tpc", np.cos(np.outer(times, w)), c[:, None, None] * tip_phi)
+    hist = tip_s[None] - np.einsum("ti,ipc->tpc", step_decay(w, zeta, times), c[:, None, None] * tip_phi)
     remainder = tip(u_s - phi @ c)
-    return hist, remainder, f_hz
+    return hist, remainder, f_hz, zeta
 
 
 def main(argv=None) -> int:
@@ -68,7 +85,10 @@ def main(argv=None) -> int:
     ap.add_argument("--turbine", default="IEA-15-240-RWT")
     ap.add_argument("--sections", type=int, default=40)
     ap.add_argument("--around", type=int, default=32)
+    ap.add_argument("--layer-edges", default="continuous", choices=("continuous", "bonded"))
     ap.add_argument("--t-end", type=float, default=1.0)
+    ap.add_argument("--rayleigh", type=float, nargs=2, default=(0.0, 0.0), metavar=("A", "B"),
+                    help="Rayleigh damping C = A M + B K(q0) of the HHT runs and the references")
     ap.add_argument("--dt-output", type=float, default=0.005)
     ap.add_argument("--predictors", nargs="*", default=["split"], choices=["split", "extrapolated", "installed"],
                     help="HHT runs: the predictor of each ('installed': the HHTAlpha defaults of whichever "
@@ -86,17 +106,20 @@ def main(argv=None) -> int:
     from ancf_taichi.solvers.hht import HHTAlpha, output_grid
     from ancf_taichi.solvers.linalg import SPDFactor
     from ancf_taichi.solvers.static import solve_static
+    from ancf_taichi.solvers.system import rayleigh_damping
 
     case = Case.from_dict({"geometry": {"kind": "windio", "file": args.turbine, "sections": args.sections,
-                                        "elements_around": args.around},
+                                        "elements_around": args.around, "layer_edges": args.layer_edges},
                            "loads": {"gravity": [0.0, 0.0, -9.81]},
-                           "solver": {"kind": "transient", "t_end": args.t_end, **PATIENT},
+                           "solver": {"kind": "transient", "t_end": args.t_end, "rayleigh": list(args.rayleigh),
+                                      **PATIENT},
                            "output": {"dir": "/tmp/hht_windio_check", "vtk": False}})
     model, _ = build_model(case)
     names = sorted(model.mesh.points)
     times = output_grid(0.0, args.t_end, args.dt_output)
     res = {"command": " ".join(["benchmarks/hht_windio_check.py"] + (argv if argv is not None else sys.argv[1:])),
            "turbine": args.turbine, "sections": args.sections, "elements_around": args.around,
+           "layer_edges": args.layer_edges, "rayleigh": list(args.rayleigh),
            "n_free": int(model.n), "t_end": args.t_end, "points": names, "cpus": os.cpu_count(),
            "load_avg_start": os.getloadavg(), "runs": {}, "references": {}}
     hist = {}
@@ -133,14 +156,15 @@ def main(argv=None) -> int:
             raise SystemExit(f"nonlinear static did not converge: {nl.reason}")
         q_s = nl.path[-1][1]
         Ks = sp.csr_matrix(model.stiffness(q_s))
+        C = rayleigh_damping(model, *args.rayleigh)  # the integrator's own C
         for name, K, u_s in (("linear", K0, u_lin), ("prestressed", Ks, q_s - model.q0)):
-            h, rem, f_hz = modal_reference(model, K, M, u_s, args.modes, times, names)
+            h, rem, f_hz, zeta = modal_reference(model, K, M, u_s, args.modes, times, names, C)
             hist[name] = h
-            res["references"][name] = {"frequencies_hz": f_hz.tolist(), "remainder_tip": rem.tolist(),
-                                       "tip_history": h.tolist()}
-            print(f"reference {name}: {args.modes} modes ({f_hz[0]:.4f}-{f_hz[-1]:.1f} Hz), |remainder at "
-                  f"the tip| {np.abs(rem).max():.2e} m, peak |u_tip| {np.linalg.norm(h, axis=2).max():.4f} m",
-                  flush=True)
+            res["references"][name] = {"frequencies_hz": f_hz.tolist(), "damping_ratios": zeta.tolist(),
+                                       "remainder_tip": rem.tolist(), "tip_history": h.tolist()}
+            print(f"reference {name}: {args.modes} modes ({f_hz[0]:.4f}-{f_hz[-1]:.1f} Hz, damping ratio "
+                  f"{zeta[0]:.3g}-{zeta[-1]:.3g}), |remainder at the tip| {np.abs(rem).max():.2e} m, peak "
+                  f"|u_tip| {np.linalg.norm(h, axis=2).max():.4f} m", flush=True)
         res["static_tip"] = {"linear": [model.displacement(n, model.q0 + u_lin).tolist() for n in names],
                              "nonlinear": [model.displacement(n, q_s).tolist() for n in names]}
     res["differences"] = {}
