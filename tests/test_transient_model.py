@@ -5,7 +5,8 @@ properties on analytic toy systems; here the system is the ANCF thin-plate Model
 * a cantilever strip (plate 1 m x 0.1 m x 10 mm, E = 1 GPa, nu = 0.3, rho = 1200 kg/m^3, 3 elements,
   54 free coordinates; first bending mode 1.502 Hz) vibrating with a 0.1-10 um tip amplitude, so that
   the response is linear: the energy balance of the trapezoidal rule over 100 periods (fixed steps;
-  8 periods with error-controlled steps) and the free-vibration period against the modal analysis;
+  8 periods with error-controlled steps), the free-vibration period against the modal analysis, and
+  the decay of the first mode under stiffness-proportional Rayleigh damping against b omega / 2;
 * the paper's Example 1 blade (one section, paper6, joined skins; 57 free coordinates) under gravity
   applied suddenly, 0.5 s (tip sag 1.2 m, far from linear): central differences against HHT-alpha, and
   the global error of HHT against the tolerance.
@@ -170,6 +171,36 @@ def test_free_vibration_period_equals_the_modal_period(strip):
     # HHT's numerical damping of the resolved first mode is slight: the amplitude stays within 1 %
     assert np.abs(u[-41:]).max() == pytest.approx(PERIOD_AMPLITUDE, rel=1e-2)
     assert 20 * 10 < stats["steps"] < 100 * 10
+
+
+def test_stiffness_proportional_damping_decays_the_first_mode_at_b_omega_over_2(strip):
+    """C = b K(q0) (``rayleigh = (0, b)``, the blade benchmark's structural damping): released from rest
+    in the first mode, the free decay of a damped oscillator with zeta = b omega_1 / 2 (the modes of
+    K(q0) diagonalise C), here zeta = 2 %. The peak tip amplitude after 5 periods over the first equals
+    exp(-zeta omega_1 5 T_d) to 1 %, and the damper's dissipation closes the energy balance to 1 % of
+    it; b applied to M instead, or C = 2 b K, misses the decay by 40 % or more.
+
+    The tip amplitude is 1 mm (still linear: 1e-3 of the length), not the 10 um of the period test: C = b K
+    weighs the velocities of the stiff membrane modes by omega^2, and there the Newton increments at
+    rtol = 1e-9 of a 10 um vibration are dissipated as 3 times the vibration's energy (numerical
+    dissipation -3.2 E0; at rtol = 1e-11, or at 1 mm, -0.015 and -0.002 E0)."""
+    model, T1, w1 = strip["model"], strip["period"], strip["omega"]
+    zeta = 0.02
+    b = 2.0 * zeta / w1
+    q0 = model.q0 + 1e-3 * strip["mode"]
+    times = output_grid(0.0, 5.25 * T1, T1 / 200)
+    u = []
+    integ = HHTAlpha(-0.05, rtol=1e-9, atol=1e-9, h_max=1.0, h_initial=T1 / 50, rayleigh=(0.0, b))
+    stats = integ.integrate(model, q0, np.zeros(model.n), times[-1], times,
+                            lambda t, q, v, a: u.append(tip_uz(model, q)))
+    u = np.array(u)
+    Td = T1 / np.sqrt(1.0 - zeta**2)
+    late = np.abs(times - 5.0 * Td) < 0.25 * T1
+    ratio = np.abs(u[late]).max() / abs(u[0])
+    assert ratio == pytest.approx(np.exp(-zeta * w1 * 5.0 * Td), rel=1e-2), ratio
+    # the damper took the rest of the initial energy: T + U + D = E0 to 1 % of D
+    assert stats["damping_dissipation"] > 0.7 * stats["initial_energy"]
+    assert abs(stats["numerical_dissipation"]) < 1e-2 * stats["damping_dissipation"]
 
 
 # ---------------------------------------------------------------------------------------------------
