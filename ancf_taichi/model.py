@@ -239,7 +239,8 @@ class Model:
     def elastic_force_full(self, q_full: np.ndarray) -> np.ndarray:
         """(n_dofs,) Q_k = -dU/dq_full."""
         t0 = time.perf_counter()
-        Q = -self.kernels.gradient(q_full)
+        Q = self.kernels.gradient(q_full)  # a copy of the kernel's buffer: negated in place
+        np.negative(Q, out=Q)
         for term in self.energy_terms:
             Q -= term.gradient(q_full)
         self.stats["n_force"] += 1

@@ -61,7 +61,7 @@ class Constraints:
         return int(self.B.shape[1])
 
     def expand(self, q_free: np.ndarray) -> np.ndarray:
-        if self._single is None or np.ndim(q_free) != 1 or np.iscomplexobj(q_free):
+        if self._single is None or not _real_vector(q_free):
             return self.B @ q_free + self.q_fixed
         q = self.q_fixed.copy()
         if self._gather is not None:  # q_fixed is zero at the free coordinates
@@ -88,7 +88,7 @@ class Constraints:
 
     def reduce_vector(self, f: np.ndarray) -> np.ndarray:
         """B^T f of a full vector f (n_dofs,): the generalised force on the free coordinates."""
-        if self._single is None or np.ndim(f) != 1 or np.iscomplexobj(f):
+        if self._single is None or not _real_vector(f):
             return self.B.T @ f
         if self._gather is not None:
             return f[self._gather].astype(float, copy=False)
@@ -113,6 +113,12 @@ def cross_edge_gradients(mesh: Mesh) -> dict:
         for k in on:
             cross[int(el[k])] = c
     return cross
+
+
+def _real_vector(x) -> bool:
+    """x is a 1-D real ndarray (the fast paths' case; np.ndim and np.iscomplexobj cost ~1.5 us a call,
+    a tenth of a small model's force call)."""
+    return isinstance(x, np.ndarray) and x.ndim == 1 and x.dtype.kind != "c"
 
 
 def build_constraints(mesh: Mesh, reduced_order: bool = False, root_clamp: str = "full") -> Constraints:

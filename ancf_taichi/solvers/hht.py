@@ -430,7 +430,9 @@ class _HHTRun:
         q1 = q_base + (m.beta * h * h) * a1
         v1 = v_base + (m.gamma * h) * a1
         Q1, Qe1 = self.forces(q1, v1, t1)
-        R = self.M_op @ a1 - (1.0 + m.alpha) * Q1 + m.alpha * self.Q
+        R = self.M_op @ a1
+        R -= (1.0 + m.alpha) * Q1
+        R += self.alpha_Q
         return q1, v1, Q1, Qe1, R, math.sqrt(R @ R)
 
     def newton(self, h, t1, full=False):
@@ -447,6 +449,7 @@ class _HHTRun:
         v_base = v + (h * (1.0 - ga)) * a
         w = m.atol + m.rtol * np.abs(q)
         n = q.size
+        self.alpha_Q = m.alpha * self.Q  # the residual's constant part
         # first iterate a_n; the split predictor replaces it where a_n leaves the step far out of balance
         a1 = self.a.copy()
         dnorms = []
@@ -464,10 +467,10 @@ class _HHTRun:
                 # taken before a large rotation: there a_n can be the better start)
                 a_s = self.predict(h, q_base, v_base)
                 trial = self.residual(a_s, q_base, v_base, h, t1)
-                if trial[-1] < rn or not np.isfinite(rn):
+                if trial[-1] < rn or not math.isfinite(rn):
                     a1, (q1, v1, Q1, Qe1, R, rn) = a_s, trial
                     self.count["split_predictions"] += 1
-            if not np.isfinite(rn):
+            if not math.isfinite(rn):
                 return False, None, dict(reason="non-finite residual", residual=rn, iterations=k + 1)
             if full and k > 0:
                 self.refresh_tangent(h, q1)
@@ -477,7 +480,7 @@ class _HHTRun:
             a1 = a1 + da
             x = da / w
             dnorm = (be * h * h) * math.sqrt(float(x @ x) / n)
-            if not np.isfinite(dnorm):
+            if not math.isfinite(dnorm):
                 return False, None, dict(reason="non-finite Newton increment", residual=rn, iterations=k + 1)
             dnorms.append(dnorm)
             if k > 0:
@@ -608,7 +611,7 @@ class _HHTRun:
         Q1, Qe1 = info["forces"] if "forces" in info else self.forces(q1, v1, t1)
         dW = 0.5 * float((self.Qe + Qe1) @ (q1 - self.q))
         dD = 0.5 * h * (self.damping_power(self.v) + self.damping_power(v1))
-        self.energy.update(self.kinetic(v1), strain_energy_at(self.s, q1, t1), dW, dD)
+        self.energy.update(lambda: self.kinetic(v1), strain_energy_at(self.s, q1, t1), dW, dD)
         t_old, q_old, v_old, a_old = self.t, self.q, self.v, self.a
         self.t, self.q, self.v, self.a, self.Q, self.Qe = t1, q1, v1, a1, Q1, Qe1
         self.K_fresh = False

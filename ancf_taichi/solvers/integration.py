@@ -187,16 +187,22 @@ def strain_energy_at(system, q, t):
 class Energy:
     """Running energy balance ``T + U + D + E_num = T0 + U0 + W``.
 
-    W and D are sums over the steps; T and U are functions of the state, so :meth:`update` may pass U
-    as a callable that is evaluated only when U is read (a checkpoint, the report): the strain energy is
-    a kernel launch that most steps do not need.
+    W and D are sums over the steps; T and U are functions of the state, so :meth:`update` may pass them
+    as callables that are evaluated only when read (a checkpoint, the report): the strain energy is a
+    kernel launch and the kinetic energy a product with M that most steps do not need.
     """
 
     def __init__(self, T0=0.0, U0=0.0, W=0.0, D=0.0, T=None, U=None):
         self.T0, self.U0, self.W, self.D = float(T0), float(U0), float(W), float(D)
-        self.T = self.T0 if T is None else float(T)
+        self._T = self.T0 if T is None else float(T)
         self._U = self.U0 if U is None else float(U)
-        self._U_of = None
+        self._T_of = self._U_of = None
+
+    @property
+    def T(self) -> float:
+        if self._T_of is not None:
+            self._T, self._T_of = float(self._T_of()), None
+        return self._T
 
     @property
     def U(self) -> float:
@@ -205,8 +211,11 @@ class Energy:
         return self._U
 
     def update(self, T, U, dW, dD):
-        """T (J), U (J, or a callable returning it), the step's external work dW and dissipation dD."""
-        self.T = float(T)
+        """T and U (J, or callables returning them), the step's external work dW and dissipation dD."""
+        if callable(T):
+            self._T_of = T
+        else:
+            self._T, self._T_of = float(T), None
         if callable(U):
             self._U_of = U
         else:
