@@ -17,7 +17,8 @@ The damping: the IEA-15 OpenFAST model's BeamDyn blade file (IEAWindTask37/IEA-1
 stiffness-proportionally with ``mu = 2.28e-3`` to ``2.97e-3`` s by strain component; ``b = 2.5e-3`` s lies
 between them (damping ratio ``b omega / 2``: 0.40 % at f1 = 0.51 Hz, 2.8 % at f6 = 3.6 Hz). Without it the
 modes that HHT resolves ring on, the local TE-strip motion among them, and the step collapses: the undamped
-40 x 32 run (``--rayleigh 0 0``) took 36 736 steps and 2 h for 10 s (docs/windio.md, "Benchmark").
+40 x 32 run (``--rayleigh 0 0``) took 36 736 steps and 2 h for 10 s, the damped one 1051 steps and
+3 min (docs/windio.md, "10 s with the blade's structural damping").
 
 The resolution (``--sections`` span sections, ``--around`` elements around the section) should be the
 one the convergence table of docs/windio.md gives for f1-f6 within 1 %. Prints a table and writes JSON.

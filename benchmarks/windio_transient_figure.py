@@ -62,10 +62,11 @@ def main(argv=None) -> int:
     ax_e.set_ylabel(f"{args.point} u_y, edgewise (m)")
     ax_e.set_xlabel("t (s)")
     ax_f.set_title(args.title)
-    ax_f.legend(fontsize=8, loc="lower right")
     for ax in (ax_f, ax_e):
         ax.grid(True, lw=0.3)
-    fig.tight_layout()
+    handles, labels = ax_f.get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=2, frameon=False)  # below the curves
+    fig.tight_layout(rect=(0.0, 0.07, 1.0, 1.0))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = args.out.with_name(args.out.name + ".tmp.png")
     fig.savefig(tmp, dpi=120)
