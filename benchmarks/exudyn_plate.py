@@ -785,9 +785,10 @@ def main(argv=None) -> int:
     res["table"] = print_tables(res)
     print(f"\ntotal {res['total_wall_s']:.0f} s; load average start {res['machine']['loadavg_start']}, "
           f"end {res['machine']['loadavg_end']}")
+    from ancf_taichi.io.results import write_json
+
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(res, indent=1, default=float) + "\n")
+    write_json(out, res)  # atomic: an interrupted write leaves the previous file (NaN becomes null)
     print(f"results written to {out}")
     return 0
 

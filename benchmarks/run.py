@@ -1157,9 +1157,10 @@ def main(argv=None) -> int:
     results["table"] = print_tables(results)
     print(f"\ntotal {results['total_wall_s']:.0f} s; load average at start {results['machine']['loadavg_start']}, "
           f"end {results['machine']['loadavg_end']}")
+    from ancf_taichi.io.results import write_json
+
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=1, default=float) + "\n")
+    write_json(out, results)  # atomic: an interrupted write leaves the previous file (NaN becomes null)
     print(f"results written to {out}")
     if args.plot:
         plot(results, Path(args.plot))
