@@ -31,11 +31,9 @@ import scipy.sparse.linalg as spla
 
 from ..errors import InputError, SolverError, check_int, check_positive, check_range
 from .integration import (
-    STATE_VERSION, CheckpointClock, Energy, check_initial, check_state, check_times, emit_outputs, mass_factor,
-    strain_energy_at,
+    STATE_VERSION, CheckpointClock, Energy, check_initial, emit_outputs, prepare_run, strain_energy_at,
 )
 from .linalg import SPDFactor
-from .system import check_system, rayleigh_damping
 
 log = logging.getLogger(__name__)
 
@@ -137,16 +135,8 @@ class CentralDifference:
         progress: Callable | None = None,
     ) -> dict:
         """Same contract as :meth:`HHTAlpha.integrate`."""
-        check_system(system)
-        n = int(system.n)
-        if state is not None:
-            check_state(state, self.name, n)
-            t0 = float(state["t0"])
-        t0, t_end, times = check_times(t0, t_end, output_times)
         wall0 = _time.perf_counter()
-        M = sp.csr_matrix(system.mass(), dtype=float)
-        Mf = mass_factor(system, M)
-        C = rayleigh_damping(system, *self.rayleigh)
+        t0, t_end, times, M, Mf, C = prepare_run(system, self.name, state, t0, t_end, output_times, self.rayleigh)
         count = dict.fromkeys(_COUNTERS, 0)
         clock = CheckpointClock(self.checkpoint_every)
 

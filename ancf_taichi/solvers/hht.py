@@ -59,10 +59,10 @@ import scipy.sparse as sp
 from ..errors import InputError, SolverError, check_int, check_positive, check_range
 from .integration import (  # noqa: F401  (re-exported: the integrators' shared bookkeeping)
     CHECKPOINT_SECONDS, STATE_VERSION, _COUNTERS, CheckpointClock, Energy, check_initial, check_state,
-    check_times, emit_outputs, hermite, mass_factor, output_grid, pack_matrix, strain_energy_at, unpack_matrix,
+    check_times, emit_outputs, hermite, mass_factor, output_grid, pack_matrix, prepare_run, strain_energy_at,
+    unpack_matrix,
 )
 from .linalg import SPDFactor
-from .system import check_system, rayleigh_damping
 
 log = logging.getLogger(__name__)
 
@@ -222,16 +222,8 @@ class HHTAlpha:
         -------
         stats : dict, see docs/time_integration.md ("Statistics").
         """
-        check_system(system)
-        n = int(system.n)
-        if state is not None:
-            check_state(state, self.name, n)
-            t0 = float(state["t0"])
-        t0, t_end, times = check_times(t0, t_end, output_times)
         wall0 = _time.perf_counter()
-        M = sp.csr_matrix(system.mass(), dtype=float)
-        Mf = mass_factor(system, M)
-        C = rayleigh_damping(system, *self.rayleigh)
+        t0, t_end, times, M, Mf, C = prepare_run(system, self.name, state, t0, t_end, output_times, self.rayleigh)
         run = _HHTRun(self, system, M, Mf, C, times, observer, checkpoint, progress)
         if state is None:
             q, v = check_initial(system, q0, v0)

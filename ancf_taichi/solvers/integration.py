@@ -161,6 +161,21 @@ def check_initial(system, q0, v0):
     return q0, v0
 
 
+def prepare_run(system, integrator: str, state, t0, t_end, output_times, rayleigh):
+    """What every integrator sets up before its first step: the system's contract checked, the start
+    time (a resumed ``state``'s own), the output grid, M (sparse), its factor and the Rayleigh damping
+    ``C = a M + b K(q0)`` (None when undamped). Returns (t0, t_end, times, M, Mf, C)."""
+    from .system import check_system, rayleigh_damping
+
+    check_system(system)
+    if state is not None:
+        check_state(state, integrator, int(system.n))
+        t0 = float(state["t0"])
+    t0, t_end, times = check_times(t0, t_end, output_times)
+    M = sp.csr_matrix(system.mass(), dtype=float)
+    return t0, t_end, times, M, mass_factor(system, M), rayleigh_damping(system, *rayleigh)
+
+
 def check_state(state, integrator: str, n: int) -> None:
     for key in ("integrator", "t", "q", "v", "a"):
         if key not in state:
