@@ -95,17 +95,19 @@ def cholmod_module():
     return _CHOLMOD[0]
 
 
-def choose_method(n: int, band: int, have_cholmod: bool) -> str:
+def choose_method(n: int, band: int, have_cholmod) -> str:
     """The sparse factorisation for an SPD candidate of order n and half-bandwidth ``band`` (after RCM).
 
     ``"banded"`` while the band is cheap (n b^2 <= :data:`BAND_FLOPS_MAX` and (b + 1) n <=
     :data:`BAND_ENTRIES_AUTO_MAX`), else ``"cholmod"`` when CHOLMOD is importable, else ``"banded"`` up to
-    :data:`MAX_BAND_ENTRIES` entries and ``"splu"`` beyond.
+    :data:`MAX_BAND_ENTRIES` entries and ``"splu"`` beyond. ``have_cholmod``: a bool, or a callable asked
+    only where the band is not cheap (:func:`cholmod_module`: importing cvxopt costs a small model's
+    first factorisation ~15 ms).
     """
     cheap = float(n) * band * band <= BAND_FLOPS_MAX and (band + 1) * n <= BAND_ENTRIES_AUTO_MAX
     if cheap:
         return "banded"
-    if have_cholmod:
+    if have_cholmod() if callable(have_cholmod) else have_cholmod:
         return "cholmod"
     return "banded" if (band + 1) * n <= MAX_BAND_ENTRIES else "splu"
 
@@ -236,7 +238,7 @@ class SPDFactor:
         self.bandwidth = u
         choice = self._requested
         if choice == "auto":
-            choice = choose_method(self.n, u, cholmod_module() is not None)
+            choice = choose_method(self.n, u, lambda: cholmod_module() is not None)
             if choice != "banded" or (u + 1) * self.n > BAND_ENTRIES_AUTO_MAX or self.n * u * u > BAND_FLOPS_MAX:
                 what = {"cholmod": "supernodal Cholesky (CHOLMOD through cvxopt)",
                         "banded": "the banded Cholesky (cvxopt is missing: pip install ancf_taichi[sparse])",
