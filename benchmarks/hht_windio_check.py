@@ -42,6 +42,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from ancf_taichi.geometry.windio_mesh import LAYER_EDGES  # noqa: E402
+
 DEFAULT_OUT = Path(__file__).resolve().parent / "results" / "hht_windio_check_latest.json"
 #: HHT's Newton settings for windIO blades (benchmarks/windio_blade.py; docs/time_integration.md)
 PATIENT = {"max_newton": 20, "refresh_iterations": 12, "refresh_contraction": 0.9}
@@ -85,7 +87,7 @@ def main(argv=None) -> int:
     ap.add_argument("--turbine", default="IEA-15-240-RWT")
     ap.add_argument("--sections", type=int, default=40)
     ap.add_argument("--around", type=int, default=32)
-    ap.add_argument("--layer-edges", default="continuous", choices=("continuous", "bonded"))
+    ap.add_argument("--layer-edges", default="continuous", choices=LAYER_EDGES)
     ap.add_argument("--t-end", type=float, default=1.0)
     ap.add_argument("--rayleigh", type=float, nargs=2, default=(0.0, 0.0), metavar=("A", "B"),
                     help="Rayleigh damping C = A M + B K(q0) of the HHT runs and the references")

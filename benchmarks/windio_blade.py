@@ -50,6 +50,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from ancf_taichi.geometry.windio_mesh import LAYER_EDGES  # noqa: E402
+
 DEFAULT_OUT = Path(__file__).resolve().parent / "results" / "windio_blade_latest.json"
 STAGES = ("modes", "linear", "nonlinear", "transient")
 #: the transient's patient Newton (a tangent and a factorisation cost ~30 iterations on these blades)
@@ -104,7 +106,7 @@ def main(argv=None) -> int:
     ap.add_argument("--turbine", default="IEA-15-240-RWT", help="windIO file or turbine shipped with windio")
     ap.add_argument("--sections", type=int, default=30)
     ap.add_argument("--around", type=int, default=32, help="elements around the section")
-    ap.add_argument("--layer-edges", default="continuous", choices=("continuous", "bonded"),
+    ap.add_argument("--layer-edges", default="continuous", choices=LAYER_EDGES,
                     help="[geometry] layer_edges: the skin at its region boundaries (docs/windio.md)")
     ap.add_argument("--modes", type=int, default=6)
     ap.add_argument("--load-steps", type=int, default=5)

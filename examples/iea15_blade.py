@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ancf_taichi.config import Case
+from ancf_taichi.geometry.windio_mesh import LAYER_EDGES
 
 CASES = Path(__file__).with_name("cases")
 TURBINES = {"iea15": ("IEA-15-240-RWT", "IEA 15-MW"), "iea22": ("IEA-22-280-RWT", "IEA 22-MW")}
@@ -70,7 +71,7 @@ def main(argv=None) -> int:
                    help="comma-separated SECTIONSxAROUND resolutions")
     p.add_argument("--from-json", help="replot a previous <turbine>_convergence.json")
     p.add_argument("--te-filler", default=None, help="geometry.te_filler (e.g. glass_uni; the case's otherwise)")
-    p.add_argument("--layer-edges", default=None, choices=("continuous", "bonded"),
+    p.add_argument("--layer-edges", default=None, choices=LAYER_EDGES,
                    help="geometry.layer_edges (the case's otherwise)")
     a = p.parse_args(argv)
     tag = a.turbine
