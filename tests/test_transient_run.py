@@ -271,6 +271,37 @@ def test_ctrl_c_exits_130_with_status_interrupted(tmp_path, sig):
     assert float(files["checkpoint"]["t"]) <= 5.0
 
 
+def test_a_signal_during_a_checkpoint_write_waits_for_the_files():
+    """io.results.interrupts_deferred (around every checkpoint of a transient): SIGINT arriving inside the
+    block is held until its end and then raised to its own handler (KeyboardInterrupt), SIGTERM likewise,
+    the handlers are restored, and an ignored SIGINT stays ignored. Without it an interrupt inside np.savez
+    surfaced as zipfile's ValueError, and the Ctrl-C test above once exited 1 instead of 130."""
+    from ancf_taichi.io.results import interrupts_deferred
+
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        reached = []
+        old_term = signal.signal(signal.SIGTERM, signal.default_int_handler)  # as the CLI: SIGTERM -> Ctrl-C
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                with interrupts_deferred():
+                    os.kill(os.getpid(), sig)
+                    time.sleep(0.05)  # a handler left in place would have raised by now
+                    reached.append(sig)
+        finally:
+            signal.signal(signal.SIGTERM, old_term)
+        assert reached == [sig]
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with interrupts_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 # ---------------------------------------------------------------------------------------------------
 # bad input and solver failures through the case and the CLI
 # ---------------------------------------------------------------------------------------------------

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import InputError, OutputError, SolverError
 from ..io.case_toml import case_to_toml
-from ..io.results import read_npz, write_csv, write_json, write_npz
+from ..io.results import interrupts_deferred, read_npz, write_csv, write_json, write_npz
 from ..solvers.integration import CHECKPOINT_SECONDS
 from .common import build_model, model_summary, output_dir
 
@@ -103,7 +103,8 @@ class Recorder:
     def checkpoint(self, state):
         self.state = dict(state)
         self.n_state = len(self.t)
-        self.flush(status="running")
+        with interrupts_deferred():  # a Ctrl-C waits for the checkpoint's files, then stops the run
+            self.flush(status="running")
 
     # -- files ----------------------------------------------------------------------------------
     def records(self, n: int | None = None) -> dict:

@@ -14,12 +14,15 @@ Files of an analysis folder (keys documented in the README, "Results"):
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
 import math
 import os
+import signal
 import tempfile
+import threading
 import zipfile
 from pathlib import Path
 
@@ -118,6 +121,37 @@ def _jsonable(obj):
     if isinstance(obj, (np.bool_,)):
         return bool(obj)
     return obj
+
+
+@contextlib.contextmanager
+def interrupts_deferred():
+    """Hold SIGINT and SIGTERM while a set of result files is written; a signal that arrived meanwhile is
+    raised again, to its own handler, when the block ends.
+
+    An interrupt inside ``np.savez`` (a checkpoint of a long run) otherwise surfaces as zipfile's
+    ValueError ("Can't close the ZIP file while there is an open writing handle"), which hides the
+    KeyboardInterrupt from the run's Ctrl-C handling: it ended with a traceback and exit status 1, not
+    "interrupted" and 130 (tests/test_transient_run.py, once in a clean-clone CI run). Signals ignored
+    (SIG_IGN) stay ignored; off the main thread (Dask workers) nothing is held: Python delivers signals
+    there only.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held = []
+    old = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        handler = signal.getsignal(sig)
+        if handler is not signal.SIG_IGN:
+            old[sig] = signal.SIG_DFL if handler is None else handler
+            signal.signal(sig, lambda signum, frame: held.append(signum))
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+    for sig in dict.fromkeys(held):
+        signal.raise_signal(sig)
 
 
 def write_json(path, obj) -> None:
