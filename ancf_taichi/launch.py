@@ -50,7 +50,8 @@ def bound_launch_available() -> bool:
 
 def load_into(buffer: np.ndarray, values, what: str = "q") -> None:
     """Copy ``values`` into a bound launch's input ``buffer`` in place (its address is in the context)."""
-    values = np.asarray(values)
+    if not isinstance(values, np.ndarray):
+        values = np.asarray(values)
     if values.shape != buffer.shape:
         raise ValueError(f"{what} has shape {values.shape}, expected {buffer.shape}")
     np.copyto(buffer, values)

@@ -172,6 +172,17 @@ class Model:
         """(n, n) constant, symmetric positive definite mass matrix B^T M B."""
         return self.M_red
 
+    def mass_factor(self):
+        """The Cholesky factor (SPDFactor) of :meth:`mass`, made on the first call and kept while M is the
+        same matrix: every integration of this model solves with it (ANCF's mass matrix is constant),
+        instead of ordering and factorising M again at each start."""
+        cached = getattr(self, "_mass_factor", None)
+        if cached is None or cached[0] is not self.M_red:
+            from .solvers.linalg import SPDFactor
+
+            cached = self._mass_factor = (self.M_red, SPDFactor(self.M_red))
+        return cached[1]
+
     def elastic_force(self, q: np.ndarray) -> np.ndarray:
         """(n,) Q_k = -dU/dq at free coordinates q (paper Eq. 31)."""
         return self.constraints.reduce_vector(self.elastic_force_full(self.expand(q)))

@@ -161,3 +161,23 @@ def test_model_sums_loads_and_calls_the_hook():
     m.add_load(Gravity(lambda t: (0.0, 0.0, -9.81 * t)))
     np.testing.assert_allclose(m.external_force_full(m.q0_full, 1.0),
                                expect + gravity_force(mesh, RHO * T, (0, 0, -9.81)), atol=1e-12)
+
+
+@pytest.mark.usefixtures("taichi_runtime")
+def test_mass_factor_is_kept_while_the_mass_matrix_is():
+    """Model.mass_factor: the same factor for every integration, solving M a = b as a dense solve does; a
+    new section (another density) gives a new factor of the new M."""
+    from ancf_taichi.element.constitutive import section_of_material
+    from ancf_taichi.solvers.integration import mass_factor
+
+    mesh = plate_mesh(1.0, 0.2, 6, 1)
+    mat = MaterialConfig(E=1e9, nu=0.3, rho=RHO, thickness=T)
+    m = Model(mesh, mat)
+    F = m.mass_factor()
+    assert mass_factor(m, m.mass()) is F is m.mass_factor()
+    b = RNG.standard_normal(m.n)
+    np.testing.assert_allclose(F.solve(b), np.linalg.solve(m.mass().toarray(), b), rtol=1e-9)
+    m.set_section(section_of_material(mesh.n_elements, MaterialConfig(E=1e9, nu=0.3, rho=3 * RHO, thickness=T)))
+    G = m.mass_factor()
+    assert G is not F
+    np.testing.assert_allclose(G.solve(b), F.solve(b) / 3.0, rtol=1e-9)

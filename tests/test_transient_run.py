@@ -13,6 +13,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -275,7 +276,9 @@ def test_a_signal_during_a_checkpoint_write_waits_for_the_files():
     """io.results.interrupts_deferred (around every checkpoint of a transient): SIGINT arriving inside the
     block is held until its end and then raised to its own handler (KeyboardInterrupt), SIGTERM likewise,
     the handlers are restored, and an ignored SIGINT stays ignored. Without it an interrupt inside np.savez
-    surfaced as zipfile's ValueError, and the Ctrl-C test above once exited 1 instead of 130."""
+    surfaced as zipfile's ValueError, and the Ctrl-C test above once exited 1 instead of 130. The signal is
+    sent to this thread (pthread_kill): sent to the process (os.kill) it may reach another thread (Taichi's,
+    BLAS') whose handler runs late on a loaded machine, after the block (the test failed so once)."""
     from ancf_taichi.io.results import interrupts_deferred
 
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
@@ -285,7 +288,7 @@ def test_a_signal_during_a_checkpoint_write_waits_for_the_files():
         try:
             with pytest.raises(KeyboardInterrupt):
                 with interrupts_deferred():
-                    os.kill(os.getpid(), sig)
+                    signal.pthread_kill(threading.get_ident(), sig)  # to this thread: delivered now
                     time.sleep(0.05)  # a handler left in place would have raised by now
                     reached.append(sig)
         finally:
@@ -295,7 +298,7 @@ def test_a_signal_during_a_checkpoint_write_waits_for_the_files():
     old = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         with interrupts_deferred():
-            os.kill(os.getpid(), signal.SIGINT)
+            signal.pthread_kill(threading.get_ident(), signal.SIGINT)
             time.sleep(0.05)
         assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
     finally:

@@ -490,7 +490,7 @@ class ThinPlateKernels:
                                              bind=self.host_arrays)
         self._tangent_launch = None  # made on the first tangent, with its work arrays
         self.compile_times: dict = {}
-        self._energy_q = None  # the full q whose strain energy _energy_sum holds (set by the force call)
+        self._energy_q = None  # the full q whose element energies _energy_parts holds (set by the force call)
 
     def _array(self, array, dtype, element_shape=()):
         """A constant kernel argument: numpy (CPU, bound launches) or a Taichi ndarray (a device)."""
@@ -554,9 +554,14 @@ class ThinPlateKernels:
         load_into(self._q, q_full)
         if self.assembly == "atomic":
             self._force.fill(0.0)
-        self._timed("force", self._force_launch)
+        if "force" in self.compile_times:
+            self._force_launch()
+        else:
+            self._timed("force", self._force_launch)
         We = self._We if isinstance(self._We, np.ndarray) else self._We.to_numpy()
-        self._energy_sum = float(We.sum(dtype=np.float64))  # in element order: reproducible
+        # the element energies, summed when the energy is asked for (most force calls' never is)
+        self._energy_parts = We.copy()
+        self._energy_sum = None
         self._energy_q = np.array(q_full, dtype=np.float64)
         return self._force.astype(np.float64)  # a copy: the buffer is the next launch's output
 
@@ -565,6 +570,8 @@ class ThinPlateKernels:
         q_full = np.asarray(q_full, dtype=np.float64)
         if self._energy_q is None or not np.array_equal(q_full, self._energy_q):
             self.gradient(q_full)
+        if self._energy_sum is None:
+            self._energy_sum = float(self._energy_parts.sum(dtype=np.float64))  # element order: reproducible
         return self._energy_sum
 
     def element_tangents(self, q_full: np.ndarray, scheme: str = "forward",

@@ -62,7 +62,7 @@ from .integration import (  # noqa: F401  (re-exported: the integrators' shared 
     check_times, emit_outputs, hermite, mass_factor, output_grid, pack_matrix, prepare_run, strain_energy_at,
     unpack_matrix,
 )
-from .linalg import SPDFactor
+from .linalg import SparseSum, SPDFactor
 
 log = logging.getLogger(__name__)
 
@@ -261,7 +261,8 @@ class _HHTRun:
         self.K_J = self.K_J_op = None
         self.h_J = None
         self.J = None
-        self._J_last = None  # the last factor of J, whose storage the next factorisation takes over
+        self._J_last = None  # the last factor of J, whose analysis the next factorisation takes over
+        self._J_sum = SparseSum()  # M + c_K K_J + c_C C on a fixed pattern
         self.K_fresh = False  # K_J evaluated at the current q_n
         self.need_tangent = True
         self.set_time = getattr(system, "set_time", None)  # optional: time-dependent constraints
@@ -378,11 +379,12 @@ class _HHTRun:
 
     def factor_J(self, h, count=True):
         m = self.m
-        A = self.M + ((1.0 + m.alpha) * m.beta * h * h) * self.K_J
-        if self.C is not None:
-            A = A + ((1.0 + m.alpha) * m.gamma * h) * self.C
-        # the pattern of J does not change: CHOLMOD's symbolic analysis of the last factor is reused
-        self.J = self._J_last = SPDFactor(sp.csr_matrix(A), reuse=self._J_last)
+        g = 1.0 + m.alpha
+        A = self._J_sum((1.0, self.M), (g * m.beta * h * h, self.K_J),
+                        (g * m.gamma * h, self.C))
+        # the pattern of J does not change: the last factor's ordering and band layout (banded Cholesky)
+        # or symbolic analysis (CHOLMOD) are reused
+        self.J = self._J_last = SPDFactor(A, reuse=self._J_last)
         self.h_J = h
         if count:
             self.count["factorisations"] += 1
@@ -415,12 +417,12 @@ class _HHTRun:
         return self.a + d - self.J.solve(self.M_op @ d)
 
     def residual(self, a1, q_base, v_base, h, t1):
-        """(q1, v1, Q1, Qe1, R, |R|) of the Newton iterate a1: the step's end state, its forces and the
-        HHT residual ``R = M a1 - (1 + alpha) Q1 + alpha Q_n`` with its norm (nan or inf where R is not
+        """(q1, v1, Q1, Qe1, R, |R|) of the Newton iterate a1: the step's end state (v1 None when the system
+        is undamped: nothing here needs it), its forces and the HHT residual ``R = M a1 - (1 + alpha) Q1 + alpha Q_n`` with its norm (nan or inf where R is not
         finite, as np.linalg.norm)."""
         m = self.m
         q1 = q_base + (m.beta * h * h) * a1
-        v1 = v_base + (m.gamma * h) * a1
+        v1 = None if self.C is None else v_base + (m.gamma * h) * a1  # the force's velocity: damping only
         Q1, Qe1 = self.forces(q1, v1, t1)
         R = self.M_op @ a1
         R -= (1.0 + m.alpha) * Q1

@@ -135,14 +135,13 @@ def unpack_matrix(prefix: str, state) -> sp.csr_matrix | None:
 
 
 def mass_factor(system, M):
-    """The system's own factor of M if it offers one (``mass_factor()``), else a new SPDFactor."""
+    """The system's own factor of M if it offers one (``mass_factor()``), else a new SPDFactor; either
+    must be a Cholesky factor."""
     getter = getattr(system, "mass_factor", None)
-    if callable(getter):
-        F = getter()
-        if F is not None:
-            return F
-    F = SPDFactor(M)
-    if not F.positive_definite:
+    F = getter() if callable(getter) else None
+    if F is None:
+        F = SPDFactor(M)
+    if not getattr(F, "positive_definite", True):
         raise InputError(
             f"the mass matrix is not positive definite ({F.negative_pivots} negative pivots); "
             "check the density, thickness and constraints"

@@ -23,6 +23,7 @@ import logging
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg.lapack import dpbtrf as _pbtrf
 from scipy.linalg.lapack import dpbtrs as _pbtrs
 from scipy.linalg.lapack import dpotrs as _potrs
 import scipy.sparse as sp
@@ -42,7 +43,9 @@ def limit_blas_threads() -> None:
     The banded Cholesky (LAPACK dpbtrf) of these narrow bands ran 2 to 130 times slower with OpenBLAS'
     two threads than with one on the 2-core machine (a 500 x 61 band: 99 ms against 0.74 ms); the
     parallel work of this package is in the Taichi kernels. Set ``ANCF_BLAS_THREADS`` to keep another
-    count.
+    count. Where numpy and scipy both run on OpenBLAS (their wheels) its own setter is called
+    (:func:`_set_openblas_threads`, ~2 ms); otherwise threadpoolctl, whose scan of every loaded
+    library costs ~12 ms a process.
     """
     if _BLAS_LIMITED:
         return
@@ -50,12 +53,54 @@ def limit_blas_threads() -> None:
 
     _BLAS_LIMITED.append(True)
     n = os.environ.get("ANCF_BLAS_THREADS")
+    count = int(n) if n else 1
+    if _set_openblas_threads(count):
+        return
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:  # pragma: no cover - a declared dependency
         log.warning("threadpoolctl is missing: BLAS keeps its default thread count")
         return
-    threadpool_limits(limits=int(n) if n else 1, user_api="blas")
+    threadpool_limits(limits=count, user_api="blas")
+
+
+#: OpenBLAS' thread-count setters: numpy's and scipy's wheels prefix the symbols with ``scipy_``, and the
+#: 64-bit-integer build appends ``64_``
+_OPENBLAS_SETTERS = ("scipy_openblas_set_num_threads64_", "scipy_openblas_set_num_threads",
+                     "openblas_set_num_threads64_", "openblas_set_num_threads")
+
+
+def _set_openblas_threads(count: int) -> bool:
+    """``openblas_set_num_threads(count)`` in every OpenBLAS the process has mapped (``/proc/self/maps``),
+    where numpy and scipy both say they were built on OpenBLAS. False, with nothing changed where a
+    library could not be found or set, when this does not apply (no /proc, another BLAS): the caller then
+    asks threadpoolctl."""
+    import ctypes
+
+    try:
+        for module in (np, sla):
+            top = __import__(module.__name__.split(".")[0])
+            if "openblas" not in str(top.__config__.CONFIG["Build Dependencies"]["blas"]["name"]).lower():
+                return False
+        with open("/proc/self/maps") as maps:
+            paths = {p[5].strip() for p in (line.split(None, 5) for line in maps)
+                     if len(p) == 6 and "openblas" in p[5].lower()}
+        setters = []
+        for path in sorted(paths):
+            lib = ctypes.CDLL(path)
+            setter = next((getattr(lib, name) for name in _OPENBLAS_SETTERS if hasattr(lib, name)), None)
+            if setter is None:
+                return False
+            setters.append(setter)
+    except (OSError, AttributeError, KeyError, TypeError):
+        return False
+    if not setters:
+        return False
+    for setter in setters:
+        setter.argtypes = [ctypes.c_int]
+        setter(count)
+    return True
+
 
 #: matrices up to this size are factorised densely
 DENSE_BELOW = 64
@@ -149,6 +194,79 @@ def ldl_negative_count(A: sp.spmatrix):
     return int(np.sum(inv_d < 0.0))
 
 
+def _band_map(A: sp.csr_matrix, iperm: np.ndarray, u: int) -> tuple:
+    """Where the CSR entries of A go in LAPACK's upper band storage of P A P^T (half-bandwidth u, the
+    permutation given by its inverse ``iperm``): (indptr, indices, sel, brow, bcol, u), the band being
+    ``ab[brow, bcol] = A.data[sel]`` (entry A_ij at permuted (i', j') = (iperm[i], iperm[j]) with i' <= j'
+    goes to ab[u + i' - j', j']). A must be canonical (sorted, no duplicates); its pattern is kept to
+    recognise the next matrix of the same pattern."""
+    n = A.shape[0]
+    rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(A.indptr))
+    pi, pj = iperm[rows], iperm[A.indices]
+    sel = np.flatnonzero(pi <= pj)
+    return A.indptr.copy(), A.indices.copy(), sel, u + pi[sel] - pj[sel], pj[sel], u
+
+
+class SparseSum:
+    """``c_1 A_1 + c_2 A_2 + ...`` of sparse matrices whose patterns repeat from call to call: the HHT
+    iteration matrix M + c_K K + c_C C at every tangent refresh (scipy's two sparse additions cost a
+    144-unknown plate's refresh ~0.1 ms). The union pattern and each term's positions in it are found on
+    the first call and whenever a term's pattern differs from the last call's; a call is then one
+    scatter-add per term. The entries are summed in the terms' order, as ``(A_1 + c_2 A_2) + c_3 A_3``
+    sums them, and the result keeps the union pattern (entries that cancel stay as explicit zeros, which
+    scipy would drop), so its pattern does not change with the values."""
+
+    def __init__(self):
+        self._patterns = None  # each term's (shape, indptr, indices) at the last call
+        self._union = None  # (indptr, indices, shape) of the sum
+        self._positions = None  # each term's entries' positions in the union's data
+
+    def __call__(self, *terms) -> sp.csr_matrix:
+        """``terms``: (coefficient, sparse matrix) pairs; a None matrix is skipped."""
+        terms = [(float(c), sp.csr_matrix(A, dtype=float)) for c, A in terms if A is not None]
+        for _, A in terms:
+            A.sum_duplicates()
+        if not self._same_patterns(terms):
+            self._analyse(terms)
+        indptr, indices, shape = self._union
+        data = np.zeros(indices.size)
+        for (c, A), pos in zip(terms, self._positions):
+            data[pos] += A.data if c == 1.0 else c * A.data
+        out = sp.csr_matrix((data, indices, indptr), shape=shape, copy=False)
+        out.has_canonical_format = True  # rows sorted, no duplicates: the union's pattern
+        return out
+
+    def _same_patterns(self, terms) -> bool:
+        old = self._patterns
+        if old is None or len(old) != len(terms):
+            return False
+        return all(A.shape == shp and np.array_equal(A.indptr, ip) and np.array_equal(A.indices, ix)
+                   for (_, A), (shp, ip, ix) in zip(terms, old))
+
+    def _analyse(self, terms) -> None:
+        shape = terms[0][1].shape
+        if any(A.shape != shape for _, A in terms):
+            raise InputError(f"SparseSum: the terms' shapes differ: {[A.shape for _, A in terms]}")
+        n_cols = shape[1]
+        keys = []
+        for _, A in terms:
+            rows = np.repeat(np.arange(shape[0], dtype=np.int64), np.diff(A.indptr))
+            keys.append(rows * n_cols + A.indices)
+        # the sorted distinct keys (a sort and a mask: numpy 2.4's np.unique hashes, 8x slower here)
+        union = np.sort(np.concatenate(keys)) if keys else np.empty(0, dtype=np.int64)
+        union = union[np.concatenate(([True], union[1:] != union[:-1]))] if union.size else union
+        indices = (union % n_cols).astype(np.int32)
+        indptr = np.searchsorted(union // n_cols, np.arange(shape[0] + 1)).astype(np.int32)
+        self._union = (indptr, indices, shape)
+        self._positions = [np.searchsorted(union, k) for k in keys]
+        self._patterns = [(A.shape, A.indptr.copy(), A.indices.copy()) for _, A in terms]
+
+
+def _method_key(factor) -> str:
+    """The ``method`` argument that gives ``factor``'s path."""
+    return {"banded-cholesky": "banded", "supernodal-cholesky": "cholmod"}.get(factor.method, "")
+
+
 class SPDFactor:
     """Factor of a symmetric matrix A, Cholesky when A is positive definite.
 
@@ -195,7 +313,8 @@ class SPDFactor:
         self._negative = None
         self._perm = None
         self._requested = method
-        self._pattern = None
+        self._pattern = None  # (indptr, indices) of a CHOLMOD factor's matrix
+        self._band_map = None  # its pattern and band layout, for a banded factor (_band_map)
         if reuse is not None and self._refactor(A, reuse):
             return
         if self.n <= dense_below:
@@ -226,6 +345,7 @@ class SPDFactor:
         self._lu = (lu, piv)
 
     def _factor_sparse(self, A: sp.csr_matrix) -> None:
+        A.sum_duplicates()  # canonical (sorted, no duplicates): the band layout and its pattern need it
         if not np.all(np.isfinite(A.data)):
             raise SolverError("cannot factorise a matrix with non-finite entries")
         perm = reverse_cuthill_mckee(A, symmetric_mode=True).astype(np.int64)
@@ -251,23 +371,28 @@ class SPDFactor:
                                  "extra ancf_taichi[sparse])")
             if self._factor_cholmod(A):  # CHOLMOD orders A itself (AMD); RCM only gave the bandwidth
                 return
+        if choice == "banded" and (self._requested == "banded" or (u + 1) * self.n <= MAX_BAND_ENTRIES):
+            self._band_map = _band_map(A, self._iperm, u)
+            if self._factor_banded(A.data):
+                return
         Ap = A[perm][:, perm].tocsr()
         Ap.sort_indices()
-        if choice == "banded" and (self._requested == "banded" or (u + 1) * self.n <= MAX_BAND_ENTRIES):
-            coo = sp.triu(Ap).tocoo()  # upper triangle: ab[u + i - j, j] = A[i, j], i <= j
-            ab = np.zeros((u + 1, self.n))
-            ab[u + coo.row - coo.col, coo.col] = coo.data
-            del coo
-            try:
-                self._cb = sla.cholesky_banded(ab, lower=False, check_finite=False)
-                self.positive_definite = True
-                self.negative_pivots = 0
-                self.method = "banded-cholesky"
-                return
-            except sla.LinAlgError:
-                pass
-            del ab
         self._factor_splu(Ap)
+
+    def _factor_banded(self, data) -> bool:
+        """Banded Cholesky (LAPACK dpbtrf) of the matrix whose CSR entries are ``data``, laid into band
+        storage by ``self._band_map``; False when it is not positive definite."""
+        _, _, sel, brow, bcol, u = self._band_map
+        ab = np.zeros((u + 1, self.n))
+        ab[brow, bcol] = data[sel]
+        cb, info = _pbtrf(ab, lower=0, overwrite_ab=1)
+        if info != 0:  # a non-positive leading minor (info < 0 only for invalid arguments)
+            return False
+        self._cb = cb
+        self.positive_definite = True
+        self.negative_pivots = 0
+        self.method = "banded-cholesky"
+        return True
 
     def _factor_cholmod(self, A: sp.csr_matrix, F=None) -> bool:
         """Supernodal L L^T of A in CHOLMOD's AMD ordering; False when A is not positive definite.
@@ -289,7 +414,7 @@ class SPDFactor:
             cholmod.options.clear()
             cholmod.options.update(saved)
         self._chol = F
-        A.sort_indices()  # (the same matrix; a canonical pattern for _refactor's comparison)
+        A.sum_duplicates()  # (the same matrix; a canonical pattern for _refactor's comparison)
         self._pattern = (A.indptr.copy(), A.indices.copy())
         self.positive_definite = True
         self.negative_pivots = 0
@@ -297,16 +422,31 @@ class SPDFactor:
         return True
 
     def _refactor(self, A, old: "SPDFactor") -> bool:
-        """Factorise A with the symbolic analysis of ``old`` (CHOLMOD path, same sparsity pattern: the
-        HHT iteration matrix M + c K at a new tangent or step). ``old`` gives its factor up (it is
-        overwritten in place and cannot solve any more). False (nothing done) where that does not apply
-        or A is not positive definite; the caller then factorises from scratch."""
-        pat = getattr(old, "_pattern", None)
-        if (pat is None or getattr(old, "_chol", None) is None or not sp.issparse(A) or A.shape != (old.n, old.n)
-                or not np.all(np.isfinite(A.data))):
+        """Factorise A with the analysis of ``old``, a factor of a matrix with A's sparsity pattern (the
+        HHT iteration matrix M + c K at a new tangent or step). False (nothing done) where that does not
+        apply or A is not positive definite; the caller then factorises from scratch.
+
+        Banded path: ``old``'s ordering and band layout are reused (RCM and the re-indexing cost a small
+        model's refresh 20 times the factorisation itself) and ``old`` stays valid. CHOLMOD path: its
+        symbolic analysis is reused and ``old`` gives its factor up (it is overwritten in place and
+        cannot solve any more)."""
+        if not sp.issparse(A) or A.shape != (old.n, old.n) or self._requested not in ("auto", _method_key(old)):
             return False
-        A.sort_indices()
+        band = getattr(old, "_band_map", None)
+        pat = band[:2] if band is not None else getattr(old, "_pattern", None)
+        if pat is None or (band is None and getattr(old, "_chol", None) is None):
+            return False
+        A.sum_duplicates()  # canonical (sorted, no duplicates), as the pattern was recorded
         if not (np.array_equal(A.indptr, pat[0]) and np.array_equal(A.indices, pat[1])):
+            return False
+        if not np.all(np.isfinite(A.data)):
+            return False
+        if band is not None:
+            self._perm, self._iperm, self.bandwidth = old._perm, old._iperm, old.bandwidth
+            self._band_map = band
+            if self._factor_banded(A.data):
+                return True
+            self._perm = self._iperm = self._band_map = None
             return False
         F, old._chol, old._pattern = old._chol, None, None
         old.method = "given up"
