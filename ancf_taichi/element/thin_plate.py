@@ -123,8 +123,10 @@ def reference_geometry(mesh, gauss: int) -> dict:
 # Every per-mesh array is an argument (ti.template() in the functions, ndarray in the kernels), so the
 # compiled kernels serve any mesh. The loops over the 12 nodal vectors are unrolled, so that the element's
 # 36-vectors live in registers instead of on the stack (the force kernel: 2-3x faster for a few seconds
-# of compile, docs/performance.md); ``unroll = False`` keeps run-time loops where a loop runs once per
-# tangent (its first phase). The Gauss-point loop is never unrolled.
+# of compile, docs/performance.md); ``unroll = False`` (the compact variant of small meshes, and the
+# tangent's first phase, which runs once per tangent) keeps run-time loops, except the force's
+# interpolation sums at each Gauss point, unrolled in both variants. The Gauss-point loop is never
+# unrolled.
 @ti.func
 def _gscale(k, a, b):
     """Factor [1, a, b] of nodal vector k (value, r_x, r_y)."""
@@ -245,7 +247,10 @@ def _element_force(e, qe, ue, a, b, tab: ti.template(), geo: ti.template(), stif
     acc = ti.Vector.zero(float, N_COORD)
     We = 0.0
     for g in range(n_gp):
-        ux, uy, rxx, ryy, rxy = _interpolate(tab, g, qe, ue, ia, ib, unroll)
+        # the interpolation sums are unrolled in both variants: the compact kernel's force call on 8
+        # elements took 35 us instead of 50 for the same first-call cost; unrolling the scatter as well
+        # gains nothing alone and, with this, triples the code generation (docs/performance.md)
+        ux, uy, rxx, ryy, rxy = _interpolate(tab, g, qe, ue, ia, ib, True)
         Px, Py, Mxx, Myy, Mxy, W = _point(geo[e, g], stiff[e, g], ia, ib, ux, uy, rxx, ryy, rxy)
         We += W
         _scatter_point(tab, g, acc, Px, Py, Mxx, Myy, Mxy, unroll)
