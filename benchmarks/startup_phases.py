@@ -3,7 +3,9 @@
 each phase of getting the default case ready to integrate (warm Taichi cache assumed; run it twice on a
 fresh machine). Phases: numpy, scipy, ``import taichi``, ``ti.init``, the package's imports, the mesh,
 the model (bonded junction included), the first force (plate and junction kernels: Taichi's front end,
-code generation from the cached bitcode, one run), the first stiffness (the tangent kernels likewise).
+code generation from the cached bitcode, one run), the first stiffness (the tangent kernels likewise;
+below 32 elements the force kernels on perturbed element copies), and the same instant counted from the
+process's start.
 
 Usage::
 
@@ -52,3 +54,23 @@ model.elastic_force_full(model.q0_full * 1.0001)
 mark("first force (front end, code generation, run)")
 model.stiffness(model.q0)
 mark("first stiffness (the tangent kernels likewise)")
+
+
+def process_age():
+    """Seconds since this process was started (Linux /proc, 10 ms resolution): the interpreter's own
+    start-up (site, the editable install's finder), which the marks above leave out, included."""
+    import os
+
+    try:
+        with open("/proc/self/stat") as f:
+            start_ticks = int(f.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/uptime") as f:
+            uptime = float(f.read().split()[0])
+        return uptime - start_ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+age = process_age()
+if age is not None:
+    print(f"{age:7.2f} s  ready, from the process's start (interpreter included; +-0.02 s)", flush=True)

@@ -276,15 +276,16 @@ def test_a_signal_during_a_checkpoint_write_waits_for_the_files():
     """io.results.interrupts_deferred (around every checkpoint of a transient): SIGINT arriving inside the
     block is held until its end and then raised to its own handler (KeyboardInterrupt), SIGTERM likewise,
     the handlers are restored, and an ignored SIGINT stays ignored. Without it an interrupt inside np.savez
-    surfaced as zipfile's ValueError, and the Ctrl-C test above once exited 1 instead of 130. The signal is
-    sent to this thread (pthread_kill): sent to the process (os.kill) it may reach another thread (Taichi's,
-    BLAS') whose handler runs late on a loaded machine, after the block (the test failed so once)."""
+    surfaced as zipfile's ValueError, and the Ctrl-C test above once exited 1 instead of 130. SIGINT's
+    handler is set here as the CLI runs it: a suite started in the background of a non-interactive shell
+    inherits SIGINT ignored (POSIX), Python then keeps it ignored, and the block rightly holds nothing."""
     from ancf_taichi.io.results import interrupts_deferred
 
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     for sig in (signal.SIGINT, signal.SIGTERM):
         reached = []
         old_term = signal.signal(signal.SIGTERM, signal.default_int_handler)  # as the CLI: SIGTERM -> Ctrl-C
+        old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
         try:
             with pytest.raises(KeyboardInterrupt):
                 with interrupts_deferred():
@@ -293,6 +294,7 @@ def test_a_signal_during_a_checkpoint_write_waits_for_the_files():
                     reached.append(sig)
         finally:
             signal.signal(signal.SIGTERM, old_term)
+            signal.signal(signal.SIGINT, old_int)
         assert reached == [sig]
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
     old = signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -40,13 +40,18 @@ from ..runtime import prepare_front_end
 
 prepare_front_end()  # before the decorators below: they run Taichi's class-body test at import
 
-from ..errors import InputError, check_int, check_positive
+from ..errors import InputError, check_choice, check_int, check_positive
 from ..launch import BoundLaunch, load_into
+from .perturbed_copies import PerturbedCopies
 from .quadrature import SIDES, gauss_1d
 from .shape import shape_functions
 
 log = logging.getLogger(__name__)
 SERIAL_BELOW = 32  # junction elements: fewer run their kernels on one thread (like thin_plate's compact variant)
+# ... and take their tangent from the force kernel on perturbed copies (element/perturbed_copies.py): the
+# tangent kernel's first call in a process (0.1 s) is never paid
+COPIES_TANGENT_BELOW = SERIAL_BELOW
+TANGENTS = ("kernel", "copies")
 
 N_VEC = 24  # nodal vectors per junction element (12 of each plate)
 N_COORD = 72
@@ -295,6 +300,10 @@ class BondedJunctions:
         k per junction element, N (rotational spring per unit edge length, N m / m / rad).
     gauss : int
         Gauss points along each edge.
+    tangent : "kernel" or "copies", optional
+        The element tangents by the tangent kernel or by the force kernel on perturbed copies of the
+        junction elements (element/perturbed_copies.py); default: copies below ``COPIES_TANGENT_BELOW``
+        junction elements.
 
     Attributes
     ----------
@@ -303,7 +312,8 @@ class BondedJunctions:
     geometry : dict                  the tables of ``junction_geometry``
     """
 
-    def __init__(self, mesh, junctions=None, stiffness=None, gauss: int = 4, rule: str = "nodal"):
+    def __init__(self, mesh, junctions=None, stiffness=None, gauss: int = 4, rule: str = "nodal",
+                 tangent: str | None = None):
         J = np.asarray(mesh.junctions if junctions is None else junctions, dtype=np.int64).reshape(-1, 4)
         if J.shape[0] == 0:
             raise InputError("a bonded-junction term needs at least one junction edge; the mesh has none")
@@ -311,6 +321,10 @@ class BondedJunctions:
         self.junctions = J
         self.geometry = geo = junction_geometry(mesh, J, gauss, rule)
         self.n_elem = J.shape[0]
+        if tangent is None:
+            tangent = "copies" if self.n_elem < COPIES_TANGENT_BELOW else "kernel"
+        self.tangent = check_choice("tangent", tangent, TANGENTS)
+        self._copies = None  # (PerturbedCopies, its force launch, its q and fe buffers), on the first tangent
         self.dofs = np.ascontiguousarray(geo["dofs"], dtype=np.int32)
         base = geo["dofs"].astype(np.int64)
         self.element_dofs = (base[:, :, None] + np.arange(3)[None, None, :]).reshape(self.n_elem, N_COORD)
@@ -339,6 +353,8 @@ class BondedJunctions:
         if np.any(~np.isfinite(k)) or np.any(k < 0.0):
             raise InputError(f"junction stiffness must be finite and >= 0, got min {k.min():g}")
         np.copyto(self.k, k)  # in place: the bound launches hold its address
+        if getattr(self, "_copies", None) is not None:
+            np.copyto(self._copies[4], self._copies[0].repeat(self.k))
         self._energy_q = None
 
     def element_forces(self, q_full: np.ndarray):
@@ -364,8 +380,10 @@ class BondedJunctions:
 
     def element_tangents(self, q_full: np.ndarray, rel_step: float | None = None) -> np.ndarray:
         """(n_j, 72, 72) d2U_j/dq_j^2 by central differences of the element gradient (not symmetrised)."""
-        load_into(self._q, q_full)
         rel = float(np.finfo(np.float64).eps ** (1.0 / 3.0)) if rel_step is None else float(rel_step)
+        if self.tangent == "copies":
+            return self._copies_tangent(q_full, rel)
+        load_into(self._q, q_full)
         if self._tangent_launch is None:
             self._Ke = np.zeros((self.n_elem, N_COORD, N_COORD))
             self._tangent_launch = BoundLaunch(junction_tangent_kernel, self._q, self.dofs, self.tab,
@@ -374,6 +392,25 @@ class BondedJunctions:
         self._tangent_launch.set_scalar("rel", rel)
         self._tangent_launch()
         return self._Ke.copy()
+
+    def _copies_tangent(self, q_full, rel: float) -> np.ndarray:
+        """Central differences of the force kernel on 144 perturbed copies of each junction element (the
+        tangent kernel's steps: rel * hpos for a position coordinate, rel for a gradient one)."""
+        if self._copies is None:
+            scale = np.where(self.element_dofs % 9 < 3, self.hpos[:, None], 1.0)
+            copies = PerturbedCopies(self.element_dofs, scale, "central")
+            nb = copies.n_batch
+            qb = np.zeros(nb * N_COORD)
+            fe = np.zeros((nb, N_COORD))
+            kb = copies.repeat(self.k)
+            dofs = np.ascontiguousarray(N_COORD * np.arange(nb)[:, None] + 3 * np.arange(N_VEC), dtype=np.int32)
+            launch = BoundLaunch(junction_force_kernel, qb, dofs, copies.repeat(self.tab), copies.repeat(self.tsel),
+                                 copies.repeat(self.ref), kb, fe, np.zeros(nb), self.serial)
+            self._copies = (copies, launch, qb, fe, kb)
+        copies, launch, qb, fe, _ = self._copies
+        np.copyto(qb, copies.coordinates(q_full, rel).reshape(-1))
+        launch()
+        return copies.hessians(fe)
 
     def angles_deg(self, q_full: np.ndarray) -> np.ndarray:
         """(n_j, n_g) current angle between the normals at the edge points, degrees (numpy; post-processing)."""

@@ -50,6 +50,7 @@ prepare_front_end()  # before the decorators below: they run Taichi's class-body
 from ..errors import InputError, check_choice, check_int
 from ..launch import BoundLaunch, bound_launch_available, load_into
 from .constitutive import ShellSection, covariant_stiffness, section_of_material
+from .perturbed_copies import PerturbedCopies
 from .quadrature import element_tables, shape_tables
 
 log = logging.getLogger(__name__)
@@ -61,6 +62,10 @@ N_GEO = 10  # per-Gauss-point reference data: R_x (3), R_y (3), B_xx, B_yy, B_xy
 # element, but a fraction of the unrolled kernels' per-process front end and code generation, which is
 # what a small model's run costs (docs/performance.md, "Small models")
 UNROLL_MIN_ELEMENTS = 32
+# Meshes with fewer elements take their tangent from the force kernel on perturbed copies of the elements
+# (element/perturbed_copies.py): the tangent kernel's first call in a process (0.15 s) is never paid
+COPIES_TANGENT_BELOW = UNROLL_MIN_ELEMENTS
+TANGENTS = ("kernel", "copies")
 
 _nd_1 = ti.types.ndarray(ndim=1)  # q, q0, force (n_dofs,); We (n_elem,)
 _nd_2 = ti.types.ndarray(ndim=2)  # size (n_elem, 2); fe, fbase (n_elem, 36)
@@ -443,16 +448,27 @@ class ThinPlateKernels:
         The kernel variant: unrolled loops over the 12 nodal vectors (the element's vectors stay in
         registers: the fast one per element) or compact run-time loops (about 1.7x slower per element,
         a fraction of the per-process start-up). Default: unrolled from ``UNROLL_MIN_ELEMENTS`` elements.
+    tangent : "kernel" or "copies", optional
+        How the element tangents are taken: by the tangent kernel, or by the force kernel on perturbed
+        copies of the elements (element/perturbed_copies.py: no tangent kernel to load in the process;
+        about 1.5-2 times a tangent's cost, memory ``37 n_elem`` elements'). Default: copies below
+        ``COPIES_TANGENT_BELOW`` elements. The two agree to the finite differences' round-off.
     """
 
     ASSEMBLY = ("gather", "atomic")
 
-    def __init__(self, mesh, material, gauss: int = 4, assembly: str = "gather", unroll: bool | None = None):
+    def __init__(self, mesh, material, gauss: int = 4, assembly: str = "gather", unroll: bool | None = None,
+                 tangent: str | None = None):
         self.gauss = check_int("gauss", gauss, 2, 10)
         self.assembly = check_choice("assembly", assembly, self.ASSEMBLY)
         self.n_elem = ne = mesh.n_elements
         # the kernel variant: unrolled (fast per element) or compact (a fraction of the start-up)
         self.unroll = bool(ne >= UNROLL_MIN_ELEMENTS) if unroll is None else bool(unroll)
+        if tangent is None:
+            tangent = "copies" if ne < COPIES_TANGENT_BELOW else "kernel"
+        self.tangent = check_choice("tangent", tangent, TANGENTS)
+        self._mesh = mesh
+        self._copies: dict = {}  # scheme -> (PerturbedCopies, its force launch, its q and fe buffers)
         self.n_gp = ng = self.gauss**2
         self.n_dofs = mesh.n_dofs
         self.n_nodes = mesh.n_nodes
@@ -475,6 +491,7 @@ class ThinPlateKernels:
         self._conn = self._array(mesh.elements, np.int32)
         self._size = self._array(mesh.size, fp)
         self._tab = self._array(np.moveaxis(tables[1:], 0, -1), fp, (5,))  # (n_gp, 12, 5) N_xi .. N_xieta
+        self._geo_host = np.ascontiguousarray(geo, dtype=fp)
         self._geo = self._array(geo, fp, (N_GEO,))
         self._node_ptr = self._array(np.concatenate([[0], np.cumsum(counts)]), np.int32)
         self._node_slot = self._array(slots if slots.size else np.zeros(1), np.int32)
@@ -523,6 +540,8 @@ class ThinPlateKernels:
         ref = self.reference
         S_cov = covariant_stiffness(ref, section)  # (n_elem, n_gp, 6, 6)
         packed = np.ascontiguousarray(S_cov[:, :, _I, _J], dtype=self.np_float)
+        self._stiff_host = packed
+        self._copies.clear()  # their repeated sections are the old ones
         if self._stiff is None:
             self._stiff = self._array(packed, self.np_float, (21,))
         elif self.host_arrays:
@@ -591,12 +610,45 @@ class ThinPlateKernels:
         central = 1 if scheme == "central" else 0
         if rel_step is None:
             rel_step = self.eps_machine ** (1.0 / 3.0 if central else 0.5)
+        if self.tangent == "copies":
+            return self._timed("tangent", self._copies_tangent, q_full, scheme, float(rel_step))
         load_into(self._q, q_full)
         self._make_tangent_launches()
         self._tangent_launch.set_scalar("rel", float(rel_step))
         self._tangent_launch.set_scalar("central", central)
         self._timed("tangent", self._run_tangent, central)
         return self._Ke.astype(np.float64)  # a copy: the buffer is the next launch's output
+
+    def _copies_tangent(self, q_full, scheme: str, rel: float) -> np.ndarray:
+        """The element tangents from the force kernel on perturbed copies of the elements."""
+        if scheme not in self._copies:
+            self._copies[scheme] = self._make_copies(scheme)
+        copies, launch, qb, fe = self._copies[scheme]
+        np.copyto(qb, copies.coordinates(q_full, rel).reshape(-1))
+        launch()
+        return copies.hessians(fe if isinstance(fe, np.ndarray) else fe.to_numpy())
+
+    def _make_copies(self, scheme: str):
+        """The batch of perturbed element copies (disconnected: 4 nodes each) and its force launch, the
+        compact force kernel that the model has loaded already."""
+        mesh, fp = self._mesh, self.np_float
+        conn = np.asarray(mesh.elements, dtype=np.int64)
+        j = np.arange(N_COORD)
+        index = 9 * conn[:, j // 9] + j % 9  # element coordinate 9 node + 3 v + i (the force's order)
+        scale = np.where(j % 9 < 3, np.sqrt(mesh.size[:, 0] * mesh.size[:, 1])[:, None], 1.0)
+        copies = PerturbedCopies(index, scale, scheme, fp)
+        nb = copies.n_batch
+        q0 = copies.repeat(mesh.nodes.reshape(-1)[index]).reshape(-1)
+        qb = np.zeros(nb * N_COORD, dtype=fp)
+        fe = self._array(np.zeros((nb, N_COORD)), fp)
+        launch = BoundLaunch(
+            force_gather, qb, self._array(q0, fp), self._array(np.arange(4 * nb).reshape(nb, 4), np.int32),
+            self._array(copies.repeat(mesh.size), fp), self._tab,
+            self._array(copies.repeat(self._geo_host), fp, (N_GEO,)),
+            self._array(copies.repeat(self._stiff_host), fp, (21,)),
+            self._array(np.arange(4 * nb + 1), np.int32), self._array(np.arange(4 * nb), np.int32), fe,
+            np.zeros(nb * N_COORD, dtype=fp), np.zeros(nb, dtype=fp), self.n_gp, False, bind=self.host_arrays)
+        return copies, launch, qb, fe
 
     def _make_tangent_launches(self) -> None:
         """The tangent's work arrays and launches, on the first tangent."""
