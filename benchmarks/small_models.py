@@ -11,7 +11,9 @@ In one process (warm offline cache assumed; run it twice on a fresh machine), si
                             before issue 17);
 * ``force_kernel``        - an ordinary launch of the force kernel alone (``launch_force``) on the
                             caller's numpy arrays;
-* ``tangent_call``        - ``ThinPlateKernels.element_tangents`` (bound), and ``tangent_call_ordinary``;
+* ``tangent_call``        - ``ThinPlateKernels.element_tangents`` (bound; below 32 elements the force
+                            kernel on perturbed element copies), ``tangent_call_kernel`` the tangent
+                            kernel on the same model, and ``tangent_call_ordinary``;
 * ``hht_step``            - one HHT-alpha step with the Newton matrix reused, 8-element plate (the
                             10 m x 1 m x 0.05 m steel strip of benchmarks/exudyn_plate.py), from
                             ``ancf_taichi.solvers.hht`` internals as benchmarks/run.py measures it;
@@ -91,6 +93,9 @@ def main(argv=None) -> int:
     from ancf_taichi.launch import ENV_SWITCH
     res["force_kernel"] = best(lambda: (k.launch_force(qv, fv, wv), ti.sync()), args.repeats)
     res["tangent_call"] = best(lambda: k.element_tangents(q_full), max(args.repeats // 4, 5))
+    k_tan = thin_plate.ThinPlateKernels(model.mesh, model.section, model.gauss, tangent="kernel")
+    k_tan.element_tangents(q_full)
+    res["tangent_call_kernel"] = best(lambda: k_tan.element_tangents(q_full), max(args.repeats // 4, 5))
     os.environ[ENV_SWITCH] = "0"  # the same kernels, every launch an ordinary call (the previous path)
     try:
         k_ord = thin_plate.ThinPlateKernels(model.mesh, model.section, model.gauss)
@@ -117,13 +122,17 @@ def main(argv=None) -> int:
         mesh = plate_mesh(10.0, 1.0, nx, 2, clamp="x_min")
         row = {"n_elements": mesh.n_elements}
         qs = mesh.nodes.reshape(-1) * 1.0001
-        for unroll in (False, True):
-            kv = thin_plate.ThinPlateKernels(mesh, case.material, 4, unroll=unroll)
+        for unroll in (False, True):  # the tangent kernel's two variants, and the perturbed copies
+            kv = thin_plate.ThinPlateKernels(mesh, case.material, 4, unroll=unroll, tangent="kernel")
             kv.gradient(qs)
             kv.element_tangents(qs)
             name = "unrolled" if unroll else "compact"
             row[f"force_{name}"] = best(lambda: kv.gradient(qs), max(5, args.repeats // 10), 3)["best"]
             row[f"tangent_{name}"] = best(lambda: kv.element_tangents(qs), max(3, args.repeats // 40), 1)["best"]
+        if mesh.n_elements < thin_plate.COPIES_TANGENT_BELOW:
+            kc = thin_plate.ThinPlateKernels(mesh, case.material, 4, unroll=False, tangent="copies")
+            kc.element_tangents(qs)
+            row["tangent_copies"] = best(lambda: kc.element_tangents(qs), max(3, args.repeats // 40), 1)["best"]
         res["variants_per_size"].append(row)
 
     # HHT step on the 8-element strip (the Exudyn comparison's plate), matrix reused
@@ -147,17 +156,18 @@ def main(argv=None) -> int:
     floor = res["trivial_launch"]["best"]
     print(f"(force_call, tangent_call: the default {res['default_variant']} kernels, bound launches)")
     for name in ("trivial_launch", "force_call", "force_call_ordinary", f"force_call_{other}", "force_kernel",
-                 "tangent_call", "tangent_call_ordinary", f"tangent_call_{other}"):
+                 "tangent_call", "tangent_call_kernel", "tangent_call_ordinary", f"tangent_call_{other}"):
         r = res[name]
         print(f"{name:>22} | {r['best'] * 1e6:10.1f} | {r['cpu_best'] * 1e6:10.1f} | {r['best'] / floor:16.2f}")
     hs = res["hht_step"].get("reused", {})
     if hs:
         print(f"{'hht_step (8x1 plate)':>22} | {hs['best'] * 1e6:10.1f} | {hs.get('cpu_best', float('nan')) * 1e6:10.1f} |")
     print(f"\n{'elements':>9} | {'force compact':>14} | {'force unrolled':>14} | {'tangent compact':>15} | "
-          f"{'tangent unrolled':>16}   (us per call, bound launches)")
+          f"{'tangent unrolled':>16} | {'tangent copies':>14}   (us per call, bound launches)")
     for row in res["variants_per_size"]:
+        copies = f"{row['tangent_copies'] * 1e6:14.1f}" if "tangent_copies" in row else f"{'-':>14}"
         print(f"{row['n_elements']:9d} | {row['force_compact'] * 1e6:14.1f} | {row['force_unrolled'] * 1e6:14.1f} | "
-              f"{row['tangent_compact'] * 1e6:15.1f} | {row['tangent_unrolled'] * 1e6:16.1f}")
+              f"{row['tangent_compact'] * 1e6:15.1f} | {row['tangent_unrolled'] * 1e6:16.1f} | {copies}")
     print(f"load average {os.getloadavg()}")
     from ancf_taichi.io.results import write_json
 
