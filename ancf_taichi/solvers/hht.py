@@ -418,7 +418,8 @@ class _HHTRun:
 
     def residual(self, a1, q_base, v_base, h, t1):
         """(q1, v1, Q1, Qe1, R, |R|) of the Newton iterate a1: the step's end state (v1 None when the system
-        is undamped: nothing here needs it), its forces and the HHT residual ``R = M a1 - (1 + alpha) Q1 + alpha Q_n`` with its norm (nan or inf where R is not
+        is undamped: nothing here needs it), its forces and the HHT residual
+        ``R = M a1 - (1 + alpha) Q1 + alpha Q_n`` with its norm (nan or inf where R is not
         finite, as np.linalg.norm)."""
         m = self.m
         q1 = q_base + (m.beta * h * h) * a1
