@@ -185,15 +185,21 @@ def test_kernels_compile_once_for_every_mesh_and_material(models):
     def counts():
         return [len(k._primal.compiled_kernels) for k in kernels]
 
+    def tangent_kernel(model, q_full):  # small models take the perturbed copies: the kernel, forced
+        k = thin_plate.ThinPlateKernels(model.mesh, model.section, model.gauss, tangent="kernel")
+        k.element_tangents(q_full)
+
     m = models["flat"]
     m.stiffness_full(deformed(m))
     m.elastic_force_full(deformed(m))
+    tangent_kernel(m, deformed(m))
     before = counts()
     assert min(before) >= 1
     steel = MaterialConfig(E=7e10, nu=0.3, rho=2700.0, thickness=0.01)
     other = Model(plate_mesh(2.0, 0.7, 5, 3, clamp="x_min"), steel, gauss=m.gauss)
     other.stiffness(other.q0 + 1e-3)
     other.elastic_force(other.q0 + 1e-3)
+    tangent_kernel(other, other.q0_full + 1e-3)
     assert other.kernels.unroll == m.kernels.unroll  # both below UNROLL_MIN_ELEMENTS: the same variant
     assert counts() == before
 

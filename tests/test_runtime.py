@@ -24,7 +24,8 @@ def test_short_line_wrapper_gives_textwrap_lines_on_the_kernel_sources():
     lines Taichi builds under them, wraps to the same lines as textwrap.TextWrapper(width=80); so do the
     cases the fast path must leave alone or answer right: blank, empty, long, tabs, trailing spaces,
     non-ASCII, exactly 80 and 81 columns."""
-    sources = [PACKAGE / "element" / "thin_plate.py", PACKAGE / "element" / "junction.py",
+    sources = [PACKAGE / "element" / "plate_kernels.py", PACKAGE / "element" / "thin_plate.py",
+               PACKAGE / "element" / "junction.py",
                PACKAGE / "element" / "shape.py", PACKAGE / "runtime.py"]
     lines = [ln for src in sources for ln in src.read_text().splitlines()]
     lines += ["", "   ", "\t x = 1", "x = 1    ", "    y = f(x)  # é", "a" * 80, "a" * 81, " " * 79 + "b",

@@ -416,18 +416,18 @@ class _HHTRun:
         d = self.J.solve(self.Q - rhs) - self.a
         return self.a + d - self.J.solve(self.M_op @ d)
 
-    def residual(self, a1, q_base, v_base, h, t1):
+    def residual(self, a1, q_base, v_base, h, t1, alpha_Q):
         """(q1, v1, Q1, Qe1, R, |R|) of the Newton iterate a1: the step's end state (v1 None when the system
         is undamped: nothing here needs it), its forces and the HHT residual
         ``R = M a1 - (1 + alpha) Q1 + alpha Q_n`` with its norm (nan or inf where R is not
-        finite, as np.linalg.norm)."""
+        finite, as np.linalg.norm); ``alpha_Q`` is the step's constant alpha Q_n."""
         m = self.m
         q1 = q_base + (m.beta * h * h) * a1
         v1 = None if self.C is None else v_base + (m.gamma * h) * a1  # the force's velocity: damping only
         Q1, Qe1 = self.forces(q1, v1, t1)
         R = self.M_op @ a1
         R -= (1.0 + m.alpha) * Q1
-        R += self.alpha_Q
+        R += alpha_Q
         return q1, v1, Q1, Qe1, R, math.sqrt(R @ R)
 
     def newton(self, h, t1, full=False):
@@ -444,7 +444,7 @@ class _HHTRun:
         v_base = v + (h * (1.0 - ga)) * a
         w = m.atol + m.rtol * np.abs(q)
         n = q.size
-        self.alpha_Q = m.alpha * self.Q  # the residual's constant part
+        alpha_Q = m.alpha * self.Q  # the residual's constant part
         # first iterate a_n; the split predictor replaces it where a_n leaves the step far out of balance
         a1 = self.a.copy()
         dnorms = []
@@ -454,14 +454,14 @@ class _HHTRun:
         theta_max = 0.0
         rn = np.nan
         for k in range(m.max_newton):
-            q1, v1, Q1, Qe1, R, rn = self.residual(a1, q_base, v_base, h, t1)
+            q1, v1, Q1, Qe1, R, rn = self.residual(a1, q_base, v_base, h, t1, alpha_Q)
             if k == 0 and m.predictor == "split" and not rn <= math.sqrt(self.Q @ self.Q):
                 # |R(a_n)| above |Q_n|: a_n has driven unresolved stiff modes out of balance (their force
                 # raised (omega h)^2 / 2 times); try the split predictor and keep the smaller residual
                 # (the split's correction uses K_J, which turns against the motion where the tangent was
                 # taken before a large rotation: there a_n can be the better start)
                 a_s = self.predict(h, q_base, v_base)
-                trial = self.residual(a_s, q_base, v_base, h, t1)
+                trial = self.residual(a_s, q_base, v_base, h, t1, alpha_Q)
                 if trial[-1] < rn or not math.isfinite(rn):
                     a1, (q1, v1, Q1, Qe1, R, rn) = a_s, trial
                     self.count["split_predictions"] += 1
