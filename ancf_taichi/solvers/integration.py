@@ -198,6 +198,25 @@ def strain_energy_at(system, q, t):
     return U
 
 
+class _Deferred:
+    """A float attribute that may be set to a callable returning it: the call is made (once) when the
+    attribute is first read."""
+
+    def __set_name__(self, owner, name):
+        self.slot = "_" + name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        value = obj.__dict__[self.slot]
+        if callable(value):
+            value = obj.__dict__[self.slot] = float(value())
+        return value
+
+    def __set__(self, obj, value):
+        obj.__dict__[self.slot] = value if callable(value) else float(value)
+
+
 class Energy:
     """Running energy balance ``T + U + D + E_num = T0 + U0 + W``.
 
@@ -206,34 +225,17 @@ class Energy:
     kernel launch and the kinetic energy a product with M that most steps do not need.
     """
 
+    T = _Deferred()
+    U = _Deferred()
+
     def __init__(self, T0=0.0, U0=0.0, W=0.0, D=0.0, T=None, U=None):
         self.T0, self.U0, self.W, self.D = float(T0), float(U0), float(W), float(D)
-        self._T = self.T0 if T is None else float(T)
-        self._U = self.U0 if U is None else float(U)
-        self._T_of = self._U_of = None
-
-    @property
-    def T(self) -> float:
-        if self._T_of is not None:
-            self._T, self._T_of = float(self._T_of()), None
-        return self._T
-
-    @property
-    def U(self) -> float:
-        if self._U_of is not None:
-            self._U, self._U_of = float(self._U_of()), None
-        return self._U
+        self.T = self.T0 if T is None else T
+        self.U = self.U0 if U is None else U
 
     def update(self, T, U, dW, dD):
         """T and U (J, or callables returning them), the step's external work dW and dissipation dD."""
-        if callable(T):
-            self._T_of = T
-        else:
-            self._T, self._T_of = float(T), None
-        if callable(U):
-            self._U_of = U
-        else:
-            self._U, self._U_of = float(U), None
+        self.T, self.U = T, U
         self.W += float(dW)
         self.D += float(dD)
 
