@@ -324,7 +324,7 @@ class BondedJunctions:
         if tangent is None:
             tangent = "copies" if self.n_elem < COPIES_TANGENT_BELOW else "kernel"
         self.tangent = check_choice("tangent", tangent, TANGENTS)
-        self._copies = None  # (PerturbedCopies, its force launch, its q and fe buffers), on the first tangent
+        self._copies = None  # (PerturbedCopies, its force launch, its q, fe and k), on the first tangent
         self.dofs = np.ascontiguousarray(geo["dofs"], dtype=np.int32)
         base = geo["dofs"].astype(np.int64)
         self.element_dofs = (base[:, :, None] + np.arange(3)[None, None, :]).reshape(self.n_elem, N_COORD)
@@ -353,8 +353,9 @@ class BondedJunctions:
         if np.any(~np.isfinite(k)) or np.any(k < 0.0):
             raise InputError(f"junction stiffness must be finite and >= 0, got min {k.min():g}")
         np.copyto(self.k, k)  # in place: the bound launches hold its address
-        if getattr(self, "_copies", None) is not None:
-            np.copyto(self._copies[4], self._copies[0].repeat(self.k))
+        if self._copies is not None:  # the batch's k, bound in its launch
+            copies, _, _, _, kb = self._copies
+            np.copyto(kb, copies.repeat(self.k))
         self._energy_q = None
 
     def element_forces(self, q_full: np.ndarray):

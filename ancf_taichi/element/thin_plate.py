@@ -164,7 +164,6 @@ class ThinPlateKernels:
         self._conn = self._array(mesh.elements, np.int32)
         self._size = self._array(mesh.size, fp)
         self._tab = self._array(np.moveaxis(tables[1:], 0, -1), fp, (5,))  # (n_gp, 12, 5) N_xi .. N_xieta
-        self._geo_host = np.ascontiguousarray(geo, dtype=fp)
         self._geo = self._array(geo, fp, (N_GEO,))
         self._node_ptr = self._array(np.concatenate([[0], np.cumsum(counts)]), np.int32)
         self._node_slot = self._array(slots if slots.size else np.zeros(1), np.int32)
@@ -213,7 +212,6 @@ class ThinPlateKernels:
         ref = self.reference
         S_cov = covariant_stiffness(ref, section)  # (n_elem, n_gp, 6, 6)
         packed = np.ascontiguousarray(S_cov[:, :, PACKED_I, PACKED_J], dtype=self.np_float)
-        self._stiff_host = packed
         self._copies.clear()  # their repeated sections are the old ones
         if self._stiff is None:
             self._stiff = self._array(packed, self.np_float, (21,))
@@ -251,13 +249,9 @@ class ThinPlateKernels:
         load_into(self._q, q_full)
         if self.assembly == "atomic":
             self._force.fill(0.0)
-        if "force" in self.compile_times:
-            self._force_launch()
-        else:
-            self._timed("force", self._force_launch)
-        We = self._We if isinstance(self._We, np.ndarray) else self._We.to_numpy()
+        self._timed("force", self._force_launch)
         # the element energies, summed when the energy is asked for (most force calls' never is)
-        self._energy_parts = We.copy()
+        self._energy_parts = self._We.copy()
         self._energy_sum = None
         self._energy_q = np.array(q_full, dtype=np.float64)
         return self._force.astype(np.float64)  # a copy: the buffer is the next launch's output
@@ -299,26 +293,24 @@ class ThinPlateKernels:
         copies, launch, qb, fe = self._copies[scheme]
         np.copyto(qb, copies.coordinates(q_full, rel).reshape(-1))
         launch()
-        return copies.hessians(fe if isinstance(fe, np.ndarray) else fe.to_numpy())
+        return copies.hessians(_on_host(fe))
 
     def _make_copies(self, scheme: str):
         """The batch of perturbed element copies (disconnected: 4 nodes each) and its force launch, the
         compact force kernel that the model has loaded already."""
         mesh, fp = self._mesh, self.np_float
-        conn = np.asarray(mesh.elements, dtype=np.int64)
-        j = np.arange(N_COORD)
-        index = 9 * conn[:, j // 9] + j % 9  # element coordinate 9 node + 3 v + i (the force's order)
-        scale = np.where(j % 9 < 3, np.sqrt(mesh.size[:, 0] * mesh.size[:, 1])[:, None], 1.0)
-        copies = PerturbedCopies(index, scale, scheme, fp)
+        position = np.arange(N_COORD) % 9 < 3  # element coordinate 9 node + 3 v + i: v = 0
+        scale = np.where(position, np.sqrt(mesh.size[:, 0] * mesh.size[:, 1])[:, None], 1.0)
+        copies = PerturbedCopies(mesh.element_dofs(), scale, scheme, fp)
         nb = copies.n_batch
-        q0 = copies.repeat(mesh.nodes.reshape(-1)[index]).reshape(-1)
+        q0 = copies.repeat(mesh.element_coordinates()).reshape(-1)
         qb = np.zeros(nb * N_COORD, dtype=fp)
         fe = self._array(np.zeros((nb, N_COORD)), fp)
         launch = BoundLaunch(
             force_gather, qb, self._array(q0, fp), self._array(np.arange(4 * nb).reshape(nb, 4), np.int32),
             self._array(copies.repeat(mesh.size), fp), self._tab,
-            self._array(copies.repeat(self._geo_host), fp, (N_GEO,)),
-            self._array(copies.repeat(self._stiff_host), fp, (21,)),
+            self._array(copies.repeat(_on_host(self._geo)), fp, (N_GEO,)),
+            self._array(copies.repeat(_on_host(self._stiff)), fp, (21,)),
             self._array(np.arange(4 * nb + 1), np.int32), self._array(np.arange(4 * nb), np.int32), fe,
             np.zeros(nb * N_COORD, dtype=fp), np.zeros(nb, dtype=fp), self.n_gp, False, bind=self.host_arrays)
         return copies, launch, qb, fe
@@ -353,6 +345,11 @@ class ThinPlateKernels:
                          np.empty(self.n_elem, dtype=self.np_float), self.n_gp, self.unroll)
         tangent_columns(q, self._q0, self._conn, self._size, self._tab, self._geo, self._stiff, self._interp,
                         self._fe, Ke, float(rel_step), int(central), self.n_gp, self.unroll)
+
+
+def _on_host(array) -> np.ndarray:
+    """A kernel argument as a numpy array: itself on the CPU, a copy of a device ndarray elsewhere."""
+    return array if isinstance(array, np.ndarray) else array.to_numpy()
 
 
 def _default_fp_is_f32() -> bool:
